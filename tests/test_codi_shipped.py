@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from cambrain.core import default_registry, load_scenario
@@ -40,8 +41,6 @@ def avoid_results():
     }
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4, not met yet: the Braitenberg baseline never "
-                   "touches an obstacle here, the evolved module grazes one on ~0.6 % of steps")
 def test_evolved_avoidance_collides_no_more_than_twice_the_baseline(avoid_results):
     evolved, baseline = avoid_results["evolved"], avoid_results["baseline"]
     assert evolved.collision_rate <= 2 * baseline.collision_rate, avoid_results
@@ -51,6 +50,20 @@ def test_evolved_avoidance_rarely_touches_and_keeps_moving(avoid_results):
     evolved, baseline = avoid_results["evolved"], avoid_results["baseline"]
     assert evolved.collision_rate < 0.01, avoid_results  # under 1 % of steps in contact
     assert evolved.mean_speed > baseline.mean_speed  # it avoids by moving, not by stopping
+
+
+# 45 deg left, both front sensors (what an obstacle dead ahead lights), 10 and 45 deg right
+@pytest.mark.parametrize("sensors", [[1], [2, 3], [3], [4]])
+def test_evolved_avoidance_turns_away_from_a_close_obstacle_ahead_or_aside(sensors):
+    """The module shipped before ignored the left sensors and grazed what they saw."""
+    module = load_shipped("avoid_obstacle")
+    policy = codi_policy(module, 1)
+    ir = np.full((1, 8), 3.0)
+    ir[0, sensors] = 1023.0
+    left, right = np.mean([policy(ir, ir)[0] for _ in range(20)][5:], axis=0)
+    free = np.mean([codi_policy(module, 1)(ir * 0, ir)[0] for _ in range(5)], axis=0)
+    assert free[0] > 70 and free[1] > 70  # cruises when nothing is seen
+    assert left - right > 100, (left, right)  # turns on the spot, right (no stalling)
 
 
 def test_evolved_avoidance_beats_a_random_chromosome_by_far(avoid_results):

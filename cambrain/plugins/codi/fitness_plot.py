@@ -7,20 +7,32 @@ from typing import Any
 
 
 def plot_fitness(result: Any, path: str | Path) -> None:
+    """Best and mean fitness per generation. The axis is scaled to the best curve: with a
+    large collision penalty the early means lie far below it and would flatten it, so
+    they are cut at the bottom edge and the lowest mean is written in the corner."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     gens = [g.index for g in result.history]
+    best = [g.best for g in result.history]
+    mean = [g.mean for g in result.history]
     fig, ax = plt.subplots(figsize=(6, 3.5), dpi=120)
-    ax.plot(gens, [g.best for g in result.history], label="best", color="tab:red")
-    ax.plot(gens, [g.mean for g in result.history], label="mean", color="tab:blue")
+    ax.plot(gens, best, label="best", color="tab:red")
+    ax.plot(gens, mean, label="mean", color="tab:blue")
+    lo, hi = min(best), max(best)
+    span = max(hi - lo, 0.1 * abs(hi), 1e-3)
+    floor = lo - span
+    if min(mean) < floor:
+        ax.set_ylim(floor, hi + 0.1 * span)
+        ax.text(0.01, 0.02, f"mean cut off, lowest {min(mean):.3g}", transform=ax.transAxes,
+                fontsize=8, color="tab:blue")
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness")
     ax.set_title(f"{result.task} (population {result.config.population}, "
                  f"seed {result.config.seed})")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(loc="lower right")
     fig.tight_layout()
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)

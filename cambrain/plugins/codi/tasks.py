@@ -161,13 +161,18 @@ class AvoidObstacle(CoDiTask):
     IR reading over 1023; all in [0, 1]. Moving fast, straight, and far from obstacles
     scores; spinning in place or hugging walls does not. The penalty is ours: with the
     Khepera's short IR range (about 45 mm) the plain formula pays a fast robot more for
-    its speed than it costs it to graze a wall now and then.
+    its speed than it costs it to graze a wall now and then. A small penalty (3) still
+    lets evolution settle on a module that turns away only from obstacles ahead and
+    right and grazes those on its left; at 100 one graze costs more than any speed can
+    earn back over an episode, and evolution wires the left sensors in as well.
 
     ``crossed = true`` swaps the two output cells, so that each side's IR inputs lie next
     to the wheel they must brake to turn away (left obstacle: brake the right wheel).
     """
 
     crossed: bool = attrs.field(default=True, converter=bool)
+    collision_penalty: float = attrs.field(default=100.0, converter=float,
+                                           validator=_at_least(0.0))
 
     name = "avoid_obstacle"
     reading = "ir"
