@@ -6,7 +6,7 @@ on loopback, and ``dask scheduler`` / ``dask worker`` started as separate proces
 
 from __future__ import annotations
 
-import socket
+import json
 import subprocess
 import sys
 import time
@@ -57,27 +57,31 @@ def test_dask_local_cluster_gives_the_same_population(inline_result):
         assert_same(evolve_with(ex), inline_result)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_dask_scheduler_and_worker_processes(inline_result, tmp_path):
     """``dask scheduler`` and ``dask worker`` as separate processes, as on a cluster;
     the CLI evolves against them."""
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    sched = subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                              "--no-dashboard"], stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL)
-    worker = subprocess.Popen(["dask", "worker", address, "--nworkers", "1", "--nthreads", "1",
-                               "--no-dashboard", "--host", "127.0.0.1"],
+    # the scheduler takes a free port itself and reports it in the file: no port race
+    info = tmp_path / "scheduler.json"
+    sched = subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+                              "--no-dashboard", "--scheduler-file", str(info)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen(["dask", "worker", "--scheduler-file", str(info),
+                               "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                               "--host", "127.0.0.1"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         from distributed import Client
 
         deadline = time.monotonic() + 60
+        address = None
+        while address is None:
+            assert sched.poll() is None, f"dask scheduler exited with {sched.returncode}"
+            assert time.monotonic() < deadline, "the dask scheduler wrote no scheduler file"
+            try:
+                address = json.loads(info.read_text())["address"]
+            except (OSError, ValueError, KeyError):  # not there yet, or half written
+                time.sleep(0.2)
+        assert address.startswith("tcp://127.0.0.1:"), address
         with Client(address, timeout="30s") as client:
             while not client.scheduler_info()["workers"]:
                 assert time.monotonic() < deadline, "the dask worker did not connect"
@@ -92,7 +96,6 @@ def test_dask_scheduler_and_worker_processes(inline_result, tmp_path):
              "--dask", address, "--out", str(out), "--checkpoint", str(tmp_path / "c.npz"),
              "--json"], capture_output=True, text=True, timeout=180)
         assert cli.returncode == 0, cli.stderr
-        import json
         summary = json.loads(cli.stdout)
         assert summary["best_fitness"] == pytest.approx(float(inline_result.fitness.max()))
         assert out.exists()

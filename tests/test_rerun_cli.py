@@ -15,6 +15,7 @@ import pytest
 from cambrain.core import load_scenario, run_scenario
 from cambrain.plugins.rerun import RerunLogger
 
+from .net import free_port, unavailable
 from .test_rerun_recording import SIMPLE, read_recording
 
 
@@ -65,29 +66,23 @@ def test_a_failing_cli_run_keeps_its_recording(tmp_path):
     assert 0 < len(steps) < 3000 and steps.tolist() == list(range(len(steps)))
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _wait_for_port(port: int, proc: subprocess.Popen, timeout: float = 20.0) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if proc.poll() is not None:
-            pytest.skip(f"the rerun binary exited with {proc.returncode}")
+            unavailable(f"the rerun binary exited with {proc.returncode}")
         try:
             socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
             return
         except OSError:
             time.sleep(0.2)
-    pytest.skip(f"the rerun binary did not listen on port {port} within {timeout:.0f} s")
+    unavailable(f"the rerun binary did not listen on port {port} within {timeout:.0f} s")
 
 
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the server is still writing
 def test_streaming_to_a_url(tmp_path):
     """A rerun server that saves what it receives stands in for a remote viewer."""
-    port, saved = _free_port(), tmp_path / "received.rrd"
+    port, saved = free_port(), tmp_path / "received.rrd"
     proc = subprocess.Popen(["rerun", "--port", str(port), "--save", str(saved)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from .net import free_port, unavailable
 from .test_rerun_recording import SIMPLE
 
 pytestmark = pytest.mark.viewer
@@ -28,27 +29,13 @@ WALL = np.array([200, 200, 200]) / 255
 OBSTACLE = np.array([170, 90, 40]) / 255
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _unavailable(reason: str) -> None:
-    """Skip on a developer's machine without Vulkan; on CI (which installs
-    mesa-vulkan-drivers) a viewer that cannot start is a failure, not a skip."""
-    if os.environ.get("CI"):
-        pytest.fail(reason)
-    pytest.skip(reason)
-
-
 class HeadlessViewer:
     """``rerun --headless --renderer vulkan`` on a file, in its own process group."""
 
     def __init__(self, recording: Path, log: Path) -> None:
         if shutil.which("rerun") is None:
-            _unavailable("the rerun viewer binary is not installed")
-        self.port = _free_port()
+            unavailable("the rerun viewer binary is not installed")
+        self.port = free_port()
         self.log = log
         self.proc = subprocess.Popen(
             ["rerun", "--headless", "--renderer", "vulkan", "--window-size",
@@ -64,13 +51,13 @@ class HeadlessViewer:
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
                 tail = self.log.read_text()[-600:]
-                _unavailable(f"the headless viewer could not start with Vulkan: {tail}")
+                unavailable(f"the headless viewer could not start with Vulkan: {tail}")
             try:
                 socket.create_connection(("127.0.0.1", self.port), timeout=0.5).close()
                 return
             except OSError:
                 time.sleep(0.2)
-        _unavailable(f"the headless viewer did not listen within {timeout:.0f} s")
+        unavailable(f"the headless viewer did not listen within {timeout:.0f} s")
 
     def close(self) -> None:
         if self.proc.poll() is None:
