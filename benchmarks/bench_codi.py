@@ -1,8 +1,10 @@
-"""CoDi cell updates per second: vectorised (bit-packed) vs a plain per-cell Python reference.
+"""CoDi cell updates per second: vectorised vs a plain per-cell Python reference.
 
 Growth and signalling are timed separately, for a population of 1 and of 100, in 2-D and 3-D,
 and set against the CAM-8 (about 2e8 cell updates/s) and the CAM-Brain Machine (about
-1.3e11). One cell update = one cell of one module advanced by one CA step.
+1.3e11). One cell update = one cell of one module advanced by one CA step. Signalling is
+timed with both engines where the gather one is chosen (small populations: a behaviour
+module in a run), so the choice in ``cambrain.plugins.codi.gather.network`` can be checked.
 
     python benchmarks/bench_codi.py            # table
     python benchmarks/bench_codi.py --json     # machine-readable
@@ -18,12 +20,13 @@ import time
 
 import numpy as np
 
-from cambrain.plugins.codi import IOMapping, Network, grow, random_chromosomes
+from cambrain.plugins.codi import GatherNetwork, IOMapping, Network, grow, random_chromosomes
+from cambrain.plugins.codi.gather import GATHER_MAX_CELLS
 from cambrain.plugins.codi.reference import ReferenceNetwork, grow_reference
 
 CAM8 = 2e8
 CBM = 1.3e11
-CASES = [((32, 32), 1), ((32, 32), 100), ((12, 12, 12), 1), ((12, 12, 12), 100)]
+CASES = [((12, 12), 1), ((32, 32), 1), ((32, 32), 100), ((12, 12, 12), 1), ((12, 12, 12), 100)]
 DENSITY = 0.05
 
 
@@ -45,21 +48,26 @@ def bench_case(space: tuple[int, ...], population: int, steps: int, repeat: int,
     grown = grow(chrom, io)
     g_steps = int(grown.steps.max()) + 1  # the last step confirms the fixed point
     t_grow = best_of(lambda: grow(chrom, io), repeat)
-    net = Network(grown)
     spikes = rng.random((steps, population, len(io.inputs))) < 0.3
-
-    def signal() -> None:
-        net.reset()
-        net.step(steps, spikes)
-
-    t_sig = best_of(signal, repeat)
     label = f"{'x'.join(map(str, space))} P={population}"
     rows = [
         {"case": label, "phase": "growth", "impl": "vectorised",
          "cell_updates_per_s": population * cells * g_steps / t_grow, "seconds": t_grow},
-        {"case": label, "phase": "signalling", "impl": "vectorised",
-         "cell_updates_per_s": population * cells * steps / t_sig, "seconds": t_sig},
     ]
+    engines = [("bit-packed", Network)]
+    if population * cells <= GATHER_MAX_CELLS:
+        engines.append(("gather", GatherNetwork))
+    for impl, engine in engines:
+        net = engine(grown)
+
+        def signal(net=net) -> None:
+            net.reset()
+            net.step(steps, spikes)
+
+        t_sig = best_of(signal, repeat)
+        rows.append({"case": label, "phase": "signalling", "impl": impl,
+                     "cell_updates_per_s": population * cells * steps / t_sig,
+                     "seconds": t_sig})
     # the per-cell reference: same rules, a few modules (its rate does not depend on P)
     m = min(ref_modules, population)
     t = time.perf_counter()

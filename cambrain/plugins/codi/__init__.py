@@ -1,7 +1,8 @@
 """CoDi cellular-automata neural modules (CAM-Brain), batched over a population for a GA.
 
 Pipeline: ``random_chromosomes`` -> ``grow`` (with an ``IOMapping``) -> ``Controller``
-(readings ``[P, 8]`` -> wheel speeds ``[P, 2]``), or ``Network`` for raw signalling.
+(readings ``[P, 8]`` -> wheel speeds ``[P, 2]``), or ``network`` for raw signalling (the
+bit-packed ``Network`` for populations, the ``GatherNetwork`` for single modules).
 Module files (``ModuleFile``, ``save_module``, ``load_module``, ``load_shipped``) hold one
 evolved chromosome; the ``codi`` behaviour kind runs one in a scenario. See docs/codi.md.
 """
@@ -12,6 +13,7 @@ from .behavior import CoDiModule, resolve_module
 from .chromosome import Chromosome, crossover, mutate, random_chromosomes
 from .controller import Controller
 from .directions import NAMES as DIRECTION_NAMES
+from .gather import GatherNetwork, network
 from .growth import AXON, BLANK, DENDRITE, INPUT, NEURON, NO_GATE, TYPE_NAMES, Grown, grow
 from .image import cell_type_image, save_png
 from .io_mapping import IOMapping, spike_trains
@@ -34,9 +36,10 @@ def cambrain_register_tasks(register):
 
 __all__ = [
     "AXON", "BLANK", "DENDRITE", "DIRECTION_NAMES", "INPUT", "NEURON", "NO_GATE", "TYPE_NAMES",
-    "Chromosome", "CoDiModule", "Controller", "Grown", "IOMapping", "ModuleFile", "Network",
+    "Chromosome", "CoDiModule", "Controller", "GatherNetwork", "Grown", "IOMapping", "ModuleFile",
+    "Network",
     "cambrain_register_behaviors", "cambrain_register_tasks",
-    "cell_type_image", "crossover", "grow", "load_module",
-    "load_shipped", "mutate", "random_chromosomes", "resolve_module", "save_module", "save_png",
+    "cell_type_image", "crossover", "grow", "load_module", "load_shipped", "mutate", "network",
+    "random_chromosomes", "resolve_module", "save_module", "save_png",
     "shipped_names", "spike_trains",
 ]

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .gather import network
 from .growth import Grown
 from .io_mapping import IOMapping, spike_trains
-from .signalling import Network
 
 
 class Controller:
@@ -20,7 +20,7 @@ class Controller:
         if grown.io is None:
             raise ValueError("a Controller needs a population grown with an IOMapping")
         self.io: IOMapping = grown.io
-        self.network = Network(grown, threshold)
+        self.network = network(grown, threshold)
         self.max_speed = float(max_speed)
         self.population = grown.population
         self.last_counts = np.zeros((self.population, self.network.n_outputs), np.int64)
