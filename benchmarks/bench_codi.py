@@ -9,6 +9,7 @@ module in a run), so the choice in ``cambrain.plugins.codi.gather.network`` can 
     python benchmarks/bench_codi.py            # table
     python benchmarks/bench_codi.py --json     # machine-readable
     python benchmarks/bench_codi.py --quick    # fewer repetitions
+    python benchmarks/bench_codi.py --crossover  # both engines, us per step, P = 1..64
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import time
 import numpy as np
 
 from cambrain.plugins.codi import GatherNetwork, IOMapping, Network, grow, random_chromosomes
-from cambrain.plugins.codi.gather import GATHER_MAX_CELLS
+from cambrain.plugins.codi.gather import GATHER_EXTRA_CELLS, network
 from cambrain.plugins.codi.reference import ReferenceNetwork, grow_reference
 
 CAM8 = 2e8
@@ -55,7 +56,7 @@ def bench_case(space: tuple[int, ...], population: int, steps: int, repeat: int,
          "cell_updates_per_s": population * cells * g_steps / t_grow, "seconds": t_grow},
     ]
     engines = [("bit-packed", Network)]
-    if population * cells <= GATHER_MAX_CELLS:
+    if (population - 1) * cells <= GATHER_EXTRA_CELLS:
         engines.append(("gather", GatherNetwork))
     for impl, engine in engines:
         net = engine(grown)
@@ -90,11 +91,38 @@ def bench_case(space: tuple[int, ...], population: int, steps: int, repeat: int,
     return rows
 
 
+def crossover(repeat: int = 5) -> None:
+    """Microseconds per signalling step of both engines, and which one ``network`` picks."""
+    pops = (1, 2, 4, 8, 11, 12, 16, 64)
+    print(f"{'space':<10}{'engine':<12}" + "".join(f"{'P=' + str(p):>9}" for p in pops))
+    for space in [(12, 12), (32, 32), (12, 12, 12)]:
+        rng = np.random.default_rng(0)
+        io = IOMapping.default(space)
+        times: dict[str, list[str]] = {"bit-packed": [], "gather": [], "picked": []}
+        for population in pops:
+            grown = grow(random_chromosomes(rng, population, space, DENSITY), io)
+            spikes = rng.random((12, population, len(io.inputs))) < 0.3
+            for impl, engine in (("bit-packed", Network), ("gather", GatherNetwork)):
+                net = engine(grown)
+                net.step(12, spikes)
+                t = best_of(lambda net=net, spikes=spikes: net.step(12, spikes), repeat)
+                times[impl].append(f"{1e6 * t / 12:9.0f}")
+            picked = "gather" if isinstance(network(grown), GatherNetwork) else "packed"
+            times["picked"].append(f"{picked:>9}")
+        for impl, row in times.items():
+            print(f"{'x'.join(map(str, space)):<10}{impl:<12}" + "".join(row))
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     ap.add_argument("--quick", action="store_true", help="fewer steps and repetitions")
+    ap.add_argument("--crossover", action="store_true",
+                    help="only the two signalling engines against the population size")
     args = ap.parse_args(argv)
+    if args.crossover:
+        crossover()
+        return
     steps, repeat = (50, 2) if args.quick else (200, 5)
     rows = []
     for space, population in CASES:

@@ -7,30 +7,40 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cambrain.plugins.codi import IOMapping, Network, grow, random_chromosomes
-from cambrain.plugins.codi.gather import GATHER_MAX_CELLS, GatherNetwork, network
+from cambrain.plugins.codi import (
+    INPUT,
+    TYPE_NAMES,
+    Grown,
+    IOMapping,
+    Network,
+    grow,
+    random_chromosomes,
+)
+from cambrain.plugins.codi.gather import GATHER_EXTRA_CELLS, GatherNetwork, network
 
-spaces = st.sampled_from([(8, 8), (10, 9), (12, 12), (5, 8, 4), (6, 8, 6)])
+spaces = st.sampled_from([(4, 4), (5, 6), (8, 8), (10, 9), (12, 12), (4, 5, 4), (6, 8, 6)])
 
 
 def assert_same_state(a, b):
     assert (a.excitatory() == b.excitatory()).all()
     assert (a.inhibitory() == b.inhibitory()).all()
     assert (a.accumulators() == b.accumulators()).all()
+    assert (a.fired() == b.fired()).all()
 
 
 @settings(max_examples=60, deadline=None)
 @given(space=spaces, density=st.floats(0.0, 0.4), seed=st.integers(0, 2**31),
-       torus=st.booleans(), threshold=st.integers(1, 8), with_io=st.booleans(),
-       population=st.integers(1, 5), rate=st.floats(0.0, 1.0))
+       torus=st.booleans(), threshold=st.integers(1, 8), n_inputs=st.sampled_from([0, 1, 4, 8]),
+       population=st.sampled_from([1, 2, 3, 5, 65]), rate=st.floats(0.0, 1.0))
 def test_gather_equals_bit_packed_step_by_step(space, density, seed, torus, threshold,
-                                               with_io, population, rate):
+                                               n_inputs, population, rate):
     rng = np.random.default_rng(seed)
-    io = IOMapping.default(space) if with_io else None
+    n_inputs = min(n_inputs, space[1])
+    io = IOMapping.default(space, n_inputs=n_inputs) if n_inputs else None
     grown = grow(random_chromosomes(rng, population, space, density), io, torus=torus)
     packed, gather = Network(grown, threshold), GatherNetwork(grown, threshold)
     for _ in range(4):  # several calls: state carries over between control steps
-        spikes = rng.random((6, population, 8)) < rate if with_io else None
+        spikes = rng.random((6, population, n_inputs)) < rate if io else None
         assert (packed.step(6, spikes) == gather.step(6, spikes)).all()
         assert_same_state(packed, gather)
     packed.reset(), gather.reset()
@@ -38,33 +48,61 @@ def test_gather_equals_bit_packed_step_by_step(space, density, seed, torus, thre
     assert not gather.excitatory().any() and not gather.accumulators().any()
 
 
-def test_set_state_is_read_back_and_drives_the_same_spikes():
-    rng = np.random.default_rng(5)
-    grown = grow(random_chromosomes(rng, 2, (10, 10), 0.2), IOMapping.default((10, 10)))
-    nets = Network(grown), GatherNetwork(grown)
-    exc = rng.random((2, 10, 10)) < 0.3
-    acc = rng.integers(-8, 8, (2, 10, 10))
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), torus=st.booleans(), threshold=st.integers(1, 4))
+def test_gather_equals_bit_packed_on_arbitrary_hand_drawn_structures(seed, torus, threshold):
+    """Cell types and gates that growth would never make, inputs replacing what the input
+    cells carried, and a state set anywhere: still the same rule."""
+    rng = np.random.default_rng(seed)
+    space, P = (6, 7), 3
+    io = IOMapping.default(space, n_inputs=4)
+    ct = rng.integers(0, len(TYPE_NAMES), (P, *space)).astype(np.uint8)
+    ct[(slice(None), *io.index(io.inputs))] = INPUT
+    gate = rng.integers(0, 4, (P, *space)).astype(np.uint8)
+    grown = Grown.from_arrays(ct, gate, rng.random((P, *space)) < 0.4, io, torus=torus)
+    nets = Network(grown, threshold), GatherNetwork(grown, threshold)
+    exc, inh = rng.random((2, P, *space)) < 0.3
+    acc = rng.integers(-8, 8, (P, *space))
     for net in nets:
+        net.set_state(excitatory=exc, inhibitory=inh, accumulators=acc)
+    for _ in range(5):
+        spikes = rng.random((3, P, 4)) < 0.5
+        assert (nets[0].step(3, spikes) == nets[1].step(3, spikes)).all()
+        assert_same_state(*nets)
+    assert (nets[0].step(4) == nets[1].step(4)).all()  # no inputs: the cells keep theirs
+    assert_same_state(*nets)
+
+
+def test_set_state_is_read_back_and_checks_shapes():
+    rng = np.random.default_rng(5)
+    grown = grow(random_chromosomes(rng, 2, (10, 8), 0.2), IOMapping.default((10, 8)))
+    exc = rng.random((2, 10, 8)) < 0.3
+    acc = rng.integers(-8, 8, (2, 10, 8))
+    for engine in (Network, GatherNetwork):
+        net = engine(grown)
         net.set_state(excitatory=exc, inhibitory=~exc, accumulators=acc)
         assert (net.excitatory() == exc).all() and (net.accumulators() == acc).all()
-    assert (nets[0].step(10) == nets[1].step(10)).all()
-    assert_same_state(*nets)
-    with pytest.raises(ValueError, match="accumulators must be in"):
-        nets[1].set_state(accumulators=np.full((2, 10, 10), 9))
+        assert (net.inhibitory() == ~exc).all()
+        with pytest.raises(ValueError, match=r"excitatory must have shape \(2, 10, 8\)"):
+            net.set_state(excitatory=exc.transpose(0, 2, 1))
+        with pytest.raises(ValueError, match="accumulators must be in"):
+            net.set_state(accumulators=np.full((2, 10, 8), 9))
 
 
-def test_network_picks_gather_for_small_populations_only():
+def test_network_picks_the_faster_engine_for_the_population():
     rng = np.random.default_rng(0)
-    fits = GATHER_MAX_CELLS // 64
-    small = grow(random_chromosomes(rng, fits, (8, 8), 0.1))
-    large = grow(random_chromosomes(rng, fits + 1, (8, 8), 0.1))
-    assert isinstance(network(small), GatherNetwork)
-    assert isinstance(network(large), Network)
-    assert isinstance(network(grow(random_chromosomes(rng, 1, (12, 12, 12), 0.1))),
-                      GatherNetwork)  # one behaviour module of the usual sizes
+    fits = GATHER_EXTRA_CELLS // 144 + 1  # 12 x 12 modules
+    assert isinstance(network(grow(random_chromosomes(rng, fits, (12, 12), 0.1))),
+                      GatherNetwork)
+    assert isinstance(network(grow(random_chromosomes(rng, fits + 1, (12, 12), 0.1))), Network)
+    for space in [(32, 32), (12, 12, 12), (24, 24, 24)]:  # one module: always gather
+        assert isinstance(network(grow(random_chromosomes(rng, 1, space, 0.1))), GatherNetwork)
 
 
-def test_bad_threshold_and_inputs_are_refused():
+def test_modules_without_inputs_and_bad_arguments():
+    io = IOMapping.default((8, 8), n_inputs=0)
+    grown = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1), io)
+    assert GatherNetwork(grown).step(5).shape == (5, 1, 2)
     grown = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1),
                  IOMapping.default((8, 8)))
     with pytest.raises(ValueError, match="threshold"):
@@ -74,3 +112,9 @@ def test_bad_threshold_and_inputs_are_refused():
     bare = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1))
     with pytest.raises(ValueError, match="no input cells"):
         GatherNetwork(bare).step(1, np.zeros((1, 1, 8), bool))
+
+
+def test_hand_drawn_structures_must_make_the_input_cells_inputs():
+    io = IOMapping.default((8, 8))
+    with pytest.raises(ValueError, match="input cells must be INPUT cells"):
+        Grown.from_arrays(np.zeros((8, 8), np.uint8), np.zeros((8, 8), np.uint8), io=io)

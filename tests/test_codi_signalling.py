@@ -1,8 +1,12 @@
-"""CoDi signalling rules on hand-drawn structures, and batched properties."""
+"""CoDi signalling rules on hand-drawn structures, and batched properties.
+
+The rule tests run on both engines, the bit-packed ``Network`` and the ``GatherNetwork``.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -11,6 +15,7 @@ from cambrain.plugins.codi import (
     DENDRITE,
     NEURON,
     NO_GATE,
+    GatherNetwork,
     Grown,
     IOMapping,
     Network,
@@ -20,6 +25,7 @@ from cambrain.plugins.codi import (
 from cambrain.plugins.codi.directions import E, N, S, W
 
 C = (2, 2)  # the neuron in the hand-drawn 5x5 spaces
+engines = pytest.mark.parametrize("engine", [Network, GatherNetwork])
 
 
 def drawn(cells: dict[tuple[int, int], tuple[int, int]], inhibitory=()) -> Grown:
@@ -46,8 +52,9 @@ STAR = {C: (NEURON, E), (2, 3): (DENDRITE, S), (2, 1): (DENDRITE, N),
         (1, 2): (DENDRITE, E), (3, 2): (DENDRITE, W)}
 
 
-def test_excitatory_adds_one_and_inhibitory_subtracts_one():
-    net = Network(drawn(STAR))
+@engines
+def test_excitatory_adds_one_and_inhibitory_subtracts_one(engine):
+    net = engine(drawn(STAR))
     net.set_state(excitatory=with_bits((2, 3)))
     net.step()
     assert net.accumulators()[0][C] == 1
@@ -60,10 +67,11 @@ def test_excitatory_adds_one_and_inhibitory_subtracts_one():
     assert not net.fired().any()
 
 
-def test_neuron_fires_at_threshold_resets_and_the_spike_runs_down_its_axon():
+@engines
+def test_neuron_fires_at_threshold_resets_and_the_spike_runs_down_its_axon(engine):
     cells = {C: (NEURON, E), (2, 3): (DENDRITE, S), (2, 1): (DENDRITE, N),
              (3, 2): (AXON, W), (4, 2): (AXON, W)}
-    net = Network(drawn(cells), threshold=2)
+    net = engine(drawn(cells), threshold=2)
     net.set_state(excitatory=with_bits((2, 3)))
     net.step()
     assert net.accumulators()[0][C] == 1 and not net.fired().any()  # below threshold
@@ -79,26 +87,29 @@ def test_neuron_fires_at_threshold_resets_and_the_spike_runs_down_its_axon():
     assert not net.inhibitory().any()
 
 
-def test_inputs_beyond_the_threshold_still_fire_once_and_reset_to_zero():
-    net = Network(drawn(STAR), threshold=2)
+@engines
+def test_inputs_beyond_the_threshold_still_fire_once_and_reset_to_zero(engine):
+    net = engine(drawn(STAR), threshold=2)
     net.set_state(excitatory=with_bits((2, 3), (2, 1), (1, 2)), accumulators=with_bits(C) * 1)
     net.step()
     assert net.fired()[0][C] and net.accumulators()[0][C] == 0
 
 
-def test_an_inhibitory_neuron_spikes_on_the_inhibitory_channel():
+@engines
+def test_an_inhibitory_neuron_spikes_on_the_inhibitory_channel(engine):
     cells = {C: (NEURON, E), (2, 3): (DENDRITE, S), (3, 2): (AXON, W)}
-    net = Network(drawn(cells, inhibitory=[C, (3, 2)]), threshold=1)
+    net = engine(drawn(cells, inhibitory=[C, (3, 2)]), threshold=1)
     net.set_state(excitatory=with_bits((2, 3)))
     net.step()
     net.step()
     assert net.inhibitory()[0, 3, 2] and not net.excitatory().any()
 
 
-def test_dendrite_ors_its_axon_contacts_and_passes_one_bit_to_its_neuron():
+@engines
+def test_dendrite_ors_its_axon_contacts_and_passes_one_bit_to_its_neuron(engine):
     cells = {C: (NEURON, N), (1, 2): (DENDRITE, E), (0, 2): (AXON, S), (1, 1): (AXON, W),
              (1, 3): (AXON, W)}
-    net = Network(drawn(cells))
+    net = engine(drawn(cells))
     net.set_state(excitatory=with_bits((0, 2), (1, 1)))
     net.step()
     assert net.excitatory()[0, 1, 2]  # OR of two spikes is one spike
@@ -109,17 +120,19 @@ def test_dendrite_ors_its_axon_contacts_and_passes_one_bit_to_its_neuron():
     assert net.excitatory()[0, 1, 2] and net.inhibitory()[0, 1, 2]  # channels kept apart
 
 
-def test_axons_do_not_feed_neurons_directly_and_blank_cells_pass_nothing():
+@engines
+def test_axons_do_not_feed_neurons_directly_and_blank_cells_pass_nothing(engine):
     cells = {C: (NEURON, E), (2, 3): (AXON, E), (0, 2): (AXON, S)}
-    net = Network(drawn(cells))
+    net = engine(drawn(cells))
     net.set_state(excitatory=with_bits((2, 3), (1, 2)))  # (1, 2) is blank
     net.step()
     assert net.accumulators()[0][C] == 0
     assert not net.excitatory()[0, 1, 2]  # a blank cell's bit does not survive a step
 
 
-def test_accumulator_is_clamped_at_minus_eight():
-    net = Network(drawn(STAR))
+@engines
+def test_accumulator_is_clamped_at_minus_eight(engine):
+    net = engine(drawn(STAR))
     for _ in range(5):
         net.set_state(inhibitory=with_bits((2, 3), (2, 1), (1, 2), (3, 2)))
         net.step()
@@ -129,12 +142,13 @@ def test_accumulator_is_clamped_at_minus_eight():
 spaces = st.sampled_from([(8, 8), (12, 10), (6, 8, 4)])
 
 
+@engines
 @settings(max_examples=15, deadline=None)
 @given(space=spaces, density=st.floats(0.0, 0.3), seed=st.integers(0, 2**31), torus=st.booleans())
-def test_signalling_without_input_stays_silent(space, density, seed, torus):
+def test_signalling_without_input_stays_silent(engine, space, density, seed, torus):
     io = IOMapping.default(space)
     g = grow(random_chromosomes(np.random.default_rng(seed), 3, space, density), io, torus=torus)
-    net = Network(g)
+    net = engine(g)
     out = net.step(30)
     assert not out.any()
     assert not net.excitatory().any() and not net.inhibitory().any()

@@ -2,7 +2,7 @@
 
 Pipeline: ``random_chromosomes`` -> ``grow`` (with an ``IOMapping``) -> ``Controller``
 (readings ``[P, 8]`` -> wheel speeds ``[P, 2]``), or ``network`` for raw signalling (the
-bit-packed ``Network`` for populations, the ``GatherNetwork`` for single modules).
+bit-packed ``Network`` for populations, the ``GatherNetwork`` for one or a few modules).
 Module files (``ModuleFile``, ``save_module``, ``load_module``, ``load_shipped``) hold one
 evolved chromosome; the ``codi`` behaviour kind runs one in a scenario. See docs/codi.md.
 """

@@ -2,14 +2,14 @@
 index gathers over each cell's wired neighbours.
 
 The bit-packed :class:`~.signalling.Network` updates 64 modules with one word operation,
-but a step is about 250 numpy calls whatever the population; a single module (a behaviour
-in a run) pays all of them for one bit in 64. Here the static wiring is compiled into
-index arrays instead (for every cell and face, the flat index of the neighbour it listens
-to, or of an always-silent slot), so one step is about 15 numpy calls on arrays of
-``population x cells x faces`` bytes. Each cell holds a 2-bit code, bit 0 excitatory and
-bit 1 inhibitory, as the two channels of the packed network; accumulators are int8.
-:func:`network` picks the faster of the two for a population; both give the same spikes,
-cell for cell (``tests/test_codi_gather.py``).
+but a step is about 200 numpy calls whatever the population; a single module (a behaviour
+in a run) pays all of them for one bit in 64. Here the static wiring is compiled once into
+index arrays (for every cell and face, the flat index of the neighbour it listens to, or
+of an always-silent slot), so one step is about 15 numpy calls that gather
+``population x cells x faces`` one-byte codes. Each cell holds a 2-bit code, bit 0
+excitatory and bit 1 inhibitory, as the two channels of the packed network; accumulators
+are int8. :func:`network` picks the faster of the two for a population; both give the same
+spikes, cell for cell (``tests/test_codi_gather.py``).
 """
 
 from __future__ import annotations
@@ -20,24 +20,30 @@ import numpy as np
 
 from .directions import Neighbours, n_directions
 from .growth import INPUT, NEURON, Grown
-from .signalling import ACC_FLOOR, MAX_THRESHOLD, Network, listens
+from .signalling import ACC_FLOOR, MAX_THRESHOLD, Network, check_state_shapes, listens
 
-#: net accumulator input of a neighbour's code: silent, excitatory, inhibitory, both
+#: what a child dendrite's code adds to its neuron's accumulator: silent 0, excitatory +1,
+#: inhibitory -1, both channels +1 - 1 = 0 (as the packed network's add, then subtract)
 _NET = np.array([0, 1, -1, 0], dtype=np.int8)
 EXC, INH = np.uint8(1), np.uint8(2)
 
-#: Up to this many cells in the whole population (population x cells per module) the
-#: gather network is the faster one: its cost grows with the cells, the packed network's
-#: hardly up to 64 modules. Measured crossovers: 12 x 12 about 10 modules, 32 x 32 and
-#: 12 x 12 x 12 about 2 (docs/performance.md, CoDi).
-GATHER_MAX_CELLS = 2048
+#: Measured per signalling step in 2-D: gather about 10 us + 0.041 us per cell of every
+#: module, packed about 72 us + 0.038 us per cell of one module (up to 64 modules). So
+#: gather is the faster while (population - 1) x cells stays under about 1,500: always for
+#: one module, up to 11 of 12 x 12, 2 of 32 x 32 (docs/performance.md, CoDi).
+GATHER_EXTRA_CELLS = 1500
 
 
 def network(grown: Grown, threshold: int = 2) -> Network | GatherNetwork:
     """The faster signalling engine for this population; both follow the same rule."""
-    if grown.population * math.prod(grown.space) <= GATHER_MAX_CELLS:
+    if (grown.population - 1) * math.prod(grown.space) <= GATHER_EXTRA_CELLS:
         return GatherNetwork(grown, threshold)
     return Network(grown, threshold)
+
+
+def _flat(cells: tuple[tuple[int, ...], ...], space: tuple[int, ...]) -> np.ndarray:
+    """Flat C-order indices of I/O cells (an empty tuple of cells is allowed)."""
+    return np.array([np.ravel_multi_index(c, space) for c in cells], dtype=np.intp)
 
 
 class GatherNetwork:
@@ -67,8 +73,8 @@ class GatherNetwork:
         self.n_inputs = len(io.inputs) if io else 0
         self.n_outputs = len(io.outputs) if io else 0
         if io is not None:
-            self._in = np.ravel_multi_index(io.index(io.inputs), grown.space)
-            self._out = np.ravel_multi_index(io.index(io.outputs), grown.space)
+            self._in = _flat(io.inputs, grown.space)
+            self._out = _flat(io.outputs, grown.space)
             in_code = np.where(inh[:, self._in], INH, EXC)
             self._in_code = np.where(ct[:, self._in] == INPUT, in_code, 0).astype(np.uint8)
         self.reset()
@@ -102,6 +108,7 @@ class GatherNetwork:
         return out
 
     def _step(self, in_codes: np.ndarray | None) -> None:
+        """One synchronous step; given inputs replace the input cells' own values."""
         flat = self._code.reshape(-1)
         new = np.bitwise_or.reduce(flat[self._cell_src], axis=-1)
         acc = self._acc
@@ -124,6 +131,7 @@ class GatherNetwork:
         return self._shaped((self._code[:, :-1] & EXC) != 0)
 
     def inhibitory(self) -> np.ndarray:
+        """``bool [P, *space]``: cells carrying an inhibitory bit."""
         return self._shaped((self._code[:, :-1] & INH) != 0)
 
     def fired(self) -> np.ndarray:
@@ -139,6 +147,7 @@ class GatherNetwork:
                   accumulators: np.ndarray | None = None) -> None:
         """Overwrite parts of the state (``[P, *space]`` arrays), e.g. to inject a spike."""
         P = self.population
+        check_state_shapes((P, *self.grown.space), excitatory, inhibitory, accumulators)
         if excitatory is not None:
             e = np.asarray(excitatory, bool).reshape(P, -1)
             self._code[:, :-1] = (self._code[:, :-1] & ~EXC) | (e * EXC)

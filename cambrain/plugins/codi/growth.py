@@ -92,6 +92,9 @@ class Grown:
                else np.asarray(inhibitory, dtype=bool).reshape(ct.shape))
         owner = np.where(ct == BLANK, -1, 0).astype(np.int32)
         P = ct.shape[0]
+        if io is not None and not (ct[(slice(None), *io.index(io.inputs))] == INPUT).all():
+            raise ValueError("the I/O mapping's input cells must be INPUT cells "
+                             "(grow() makes them so; the sensors drive nothing else)")
         return cls(ct, gt, inh, owner, np.zeros(P, np.int64), np.ones(P, bool), io, torus)
 
 

@@ -50,6 +50,13 @@ def listens(grown: Grown) -> tuple[np.ndarray, np.ndarray]:
     return cell, neuron
 
 
+def check_state_shapes(shape: tuple[int, ...], *arrays: np.ndarray | None) -> None:
+    """``set_state`` takes whole ``[P, *space]`` arrays: anything else would scramble cells."""
+    for name, a in zip(("excitatory", "inhibitory", "accumulators"), arrays, strict=True):
+        if a is not None and np.shape(a) != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {np.shape(a)}")
+
+
 class Network:
     """A grown population compiled for signalling; keeps its signalling state.
 
@@ -218,6 +225,8 @@ class Network:
                   inhibitory: np.ndarray | None = None,
                   accumulators: np.ndarray | None = None) -> None:
         """Overwrite parts of the state (``[P, *space]`` arrays), e.g. to inject a spike."""
+        check_state_shapes((self.population, *self.grown.space), excitatory, inhibitory,
+                           accumulators)
         if excitatory is not None:
             self._E = pack(excitatory)
         if inhibitory is not None:
