@@ -6,6 +6,7 @@ adapter (install Debian's ``mesa-vulkan-drivers``).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -118,6 +119,62 @@ def test_headless_viewer_shows_the_arena(tmp_path):
     assert len(colours) > 200, "a blank or error frame"
     edges = np.abs(np.diff(image.mean(axis=-1), axis=1)) > 0.15
     assert edges.sum() > 5000, "too few edges for an arena beside plots"
+
+
+SPAWN_PORT = 9876  # where rr.spawn starts its viewer
+
+
+def test_rerun_spawn_opens_a_viewer_that_receives_the_run(tmp_path):
+    """``--rerun spawn``: the SDK starts ``rerun`` from PATH. A wrapper first on PATH makes
+    that viewer headless (this machine has no display) and notes its pid so the test can
+    stop it (it outlives the run: rr.spawn detaches it); what the viewer then shows is
+    checked on a screenshot."""
+    import rerun_cli  # the viewer binary itself (the ``rerun`` script only launches it)
+
+    real = Path(rerun_cli.__file__).with_name("rerun")
+    if not real.exists():
+        unavailable(f"the rerun viewer binary is not at {real}")
+    try:
+        socket.create_connection(("127.0.0.1", SPAWN_PORT), timeout=0.5).close()
+        unavailable(f"port {SPAWN_PORT} is taken; --rerun spawn would reuse that viewer")
+    except OSError:
+        pass
+    bin_dir, pid_file, log = tmp_path / "bin", tmp_path / "viewer.pid", tmp_path / "viewer.log"
+    bin_dir.mkdir()
+    wrapper = bin_dir / "rerun"
+    wrapper.write_text(f"#!/bin/sh\necho $$ > '{pid_file}'\nexec '{real}' --headless "
+                       f"--renderer vulkan --window-size {WINDOW[0]}x{WINDOW[1]} \"$@\" "
+                       f">'{log}' 2>&1\n")
+    wrapper.chmod(0o755)
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}"}
+    steps = 600
+    try:
+        out = subprocess.run([sys.executable, "-m", "cambrain.cli", "run", str(SIMPLE),
+                              "--steps", str(steps), "--rerun", "spawn"], cwd=tmp_path,
+                             env=env, capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stderr
+        assert pid_file.exists(), "rr.spawn did not start the rerun on PATH"
+        assert not (tmp_path / "runs").exists()  # nothing written locally
+        from rerun.experimental import ViewerClient
+
+        client = ViewerClient(f"rerun+http://127.0.0.1:{SPAWN_PORT}/proxy")
+        deadline = time.monotonic() + 30
+        while client.get_state().active_recording is None:
+            assert time.monotonic() < deadline, "the spawned viewer has no recording"
+            time.sleep(0.3)
+        client.set_time("step", sequence=steps - 1, play_state="paused")
+        time.sleep(1.0)
+        shot = tmp_path / "spawned.png"
+        client.save_screenshot(str(shot))
+        deadline = time.monotonic() + 15
+        while not (shot.exists() and shot.stat().st_size) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        arena = imread(shot)[..., :3][:, : WINDOW[0] * 3 // 5]
+        assert near(arena, WALL) > 2000 and near(arena, OBSTACLE) > 2000
+    finally:
+        if pid_file.exists():
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(int(pid_file.read_text()), signal.SIGTERM)
 
 
 if __name__ == "__main__":  # the README's picture: python -m tests.test_rerun_viewer OUT.png
