@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -42,3 +43,82 @@ def test_sweep_bad_input_exit_2(tmp_path):
     assert out.returncode == 2 and "--seeds must look like A:B" in out.stderr
     out = sweep("--seeds", "0:2", "--set", "scenario.dt=-1,0.1", cwd=tmp_path)
     assert out.returncode == 2 and "scenario.dt" in out.stderr
+
+
+def sweep_simple(*args, cwd):
+    """A short sweep of the paper's arena, two seeds, 20 steps, a wide table."""
+    env = {**os.environ, "COLUMNS": "200"}
+    return subprocess.run([sys.executable, "-m", "cambrain.cli", "sweep",
+                           str(ARENAS / "simple.toml"), "--seeds", "0:2", "--steps", "20",
+                           *args], capture_output=True, text=True, cwd=cwd, timeout=300, env=env)
+
+
+def test_sweep_failed_runs_are_counted_warned_and_exit_1(tmp_path):
+    # an unknown fact is only found at the first step: the run stops with an error
+    out = sweep_simple("--set", "sensors.near_recharge.fact=distance_to_light,nowhere",
+                       "--out", "r.csv", cwd=tmp_path)
+    assert out.returncode == 1, out.stderr
+    warnings = [line for line in out.stderr.splitlines() if line.strip()]
+    assert len(warnings) == 1, out.stderr
+    assert warnings[0].startswith("warning: 2 of 4 runs failed")
+    assert "seed 0, sensors.near_recharge.fact=nowhere" in warnings[0]
+    assert "sensor 'near_recharge' failed at step 0" in warnings[0]
+    header = next(line for line in out.stdout.splitlines() if "runs" in line)
+    assert "errors" in header.split("┃")[3]
+    rows = {line.split("│")[1].strip(): [c.strip() for c in line.split("│")[2:-1]]
+            for line in out.stdout.splitlines() if line.startswith("│")}
+    assert rows == {"distance_to_light": ["2", "0", "100%", "20", "0.0", "0.0"],
+                    "nowhere": ["2", "2", "0%", "0", "0.0", "0.0"]}
+    csv_rows = list(csv.DictReader((tmp_path / "r.csv").open()))
+    assert [r["stop_reason"] for r in csv_rows] == ["max_steps"] * 2 + ["error"] * 2
+
+    out = sweep_simple("--set", 'sensors.near_recharge.fact="nowhere"', "--json", cwd=tmp_path)
+    assert out.returncode == 1 and out.stderr.count("warning:") == 1
+    [summary] = json.loads(out.stdout)["summary"]
+    assert summary["runs"] == summary["errors"] == 2 and summary["alive"] == 0
+
+
+def test_sweep_without_failures_exits_0_with_no_warning(tmp_path):
+    out = sweep_simple("--json", cwd=tmp_path)
+    assert out.returncode == 0 and "warning" not in out.stderr, out.stderr
+    assert json.loads(out.stdout)["summary"][0]["errors"] == 0
+
+
+def test_sweep_lists_inline_tables_and_numbers(tmp_path):
+    out = sweep_simple("--set", "arena.size=[800,800],[1200,1200]",
+                       "--set", "backend.noise={ir=0.2, light=0.1},{}",
+                       "--set", "robot.battery.cost_per_step=1,2", "--out", "r.csv", "--json",
+                       cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    rows = list(csv.DictReader((tmp_path / "r.csv").open()))
+    assert len(rows) == 16 and not any(r["error"] for r in rows)
+    assert {r["arena.size"] for r in rows} == {"[800, 800]", "[1200, 1200]"}
+    assert {r["backend.noise"] for r in rows} == {"{ir = 0.2, light = 0.1}", "{}"}
+    # the numbers reach the scenario as numbers: 20 steps at 1 or 2 per step
+    assert {(r["robot.battery.cost_per_step"], r["battery_final"]) for r in rows} == {
+        ("1", "2480.0"), ("2", "2460.0")}
+    assert len(json.loads(out.stdout)["summary"]) == 8
+
+
+def test_sweep_list_and_table_values_reach_the_scenario(tmp_path):
+    out = sweep_simple("--set", "arena.size=[1000,1000],[100,100]", cwd=tmp_path)
+    assert out.returncode == 2 and "outside the arena" in out.stderr, out.stderr
+    out = sweep_simple("--set", "backend.noise={ir=0.2},{bogus=1}", cwd=tmp_path)
+    assert out.returncode == 2 and "backend" in out.stderr and "bogus" in out.stderr, out.stderr
+
+
+def test_sweep_refuses_to_sweep_the_seed(tmp_path):
+    out = sweep_simple("--set", "scenario.seed=5,6", cwd=tmp_path)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.count("\n") == 1 and "--seeds" in out.stderr
+    assert not (tmp_path / "results.csv").exists()
+
+
+def test_sweep_help_names_the_defaults(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "cambrain.cli", "sweep", "--help"],
+                         capture_output=True, text=True, timeout=60, cwd=tmp_path,
+                         env={**os.environ, "COLUMNS": "200"})
+    assert out.returncode == 0
+    assert "scenario file" in out.stdout
+    assert "default: results.csv; an existing file is overwritten" in out.stdout
+    assert "elements of a TOML array" in out.stdout

@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import argparse
 import csv
+import datetime
 import itertools
+import math
+import re
 import sys
+import tomllib
 from pathlib import Path
 from typing import Any
 
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -17,19 +22,37 @@ from cambrain.core.executors import make_executor
 
 from .output import console, err_console, print_json
 
+SET_HELP = (
+    "sweep KEY over several values (repeat --set for more keys; every combination is run "
+    "with every seed). The values are read as the elements of a TOML array, so lists and "
+    "inline tables work: arena.size=[800,800],[1200,1200] or "
+    "'backend.noise={ir=0.1},{ir=0.2}'; if that is not valid TOML, the text is split on "
+    "commas (arbiter.kind=masm,priority). Each value is then read like a 'cambrain run "
+    "--set' value. scenario.seed cannot be swept: use --seeds.")
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("sweep", help="run a scenario over many seeds and parameter values")
-    p.add_argument("scenario")
-    p.add_argument("--seeds", required=True, metavar="A:B", help="seeds A to B-1")
+    p = sub.add_parser("sweep", help="run a scenario over many seeds and parameter values",
+                       description="Run a scenario once per seed and combination of --set "
+                                   "values, write one CSV row per run and print a summary "
+                                   "per combination. Exit status: 0 if every run "
+                                   "finished, 1 if any run failed, 2 for bad input.")
+    p.add_argument("scenario", help="scenario file (e.g. arenas/simple.toml)")
+    p.add_argument("--seeds", required=True, metavar="A:B",
+                   help="run seeds A, A+1, ..., B-1 (e.g. 0:20)")
     p.add_argument("--set", dest="grid", action="append", default=[], metavar="KEY=V1,V2",
-                   help="sweep a key over comma-separated values (a [list] is one value)")
-    p.add_argument("--steps", type=int, help="override scenario.max_steps")
+                   help=SET_HELP)
+    p.add_argument("--steps", type=int, metavar="N",
+                   help="override scenario.max_steps for every run")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, help="run on a local pool of N processes")
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="run on a local pool of N processes")
     where.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster")
-    p.add_argument("--out", default="results.csv", help="CSV of one row per run")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", default="results.csv", metavar="FILE",
+                   help="CSV file with one row per run (default: results.csv; an existing "
+                        "file is overwritten)")
+    p.add_argument("--json", action="store_true",
+                   help="print the runs and the summary as JSON instead of a table")
     p.set_defaults(func=run)
 
 
@@ -43,15 +66,78 @@ def parse_seeds(text: str) -> range:
     return range(a, b)
 
 
-def parse_grid(items: list[str]) -> list[tuple[str, list[str]]]:
+_SEED_MESSAGE = ("--set '{item}': sweep sets scenario.seed itself; choose the seeds with "
+                 "--seeds A:B")
+
+
+def parse_grid(items: list[str]) -> list[tuple[str, list[tuple[str, str]]]]:
+    """``key=v1,v2`` -> ``(key, [(label, override text), ...])`` for each --set.
+
+    The right-hand side is read as the elements of a TOML array; if it is not valid TOML it
+    is split on commas. The override text goes to the usual ``key=value`` override parsing;
+    the label is what the CSV and the table show.
+    """
     grid = []
     for item in items:
         if "=" not in item:
             raise CambrainError(f"--set '{item}' must look like key.path=v1,v2")
         key, text = item.split("=", 1)
-        values = [text] if text.lstrip().startswith("[") else text.split(",")
-        grid.append((key.strip(), [v.strip() for v in values]))
+        key = key.strip()
+        if key in (k for k, _ in grid):
+            raise CambrainError(f"--set {key}=... is given twice; list all its values in one "
+                                f"--set")
+        if key == "scenario.seed":
+            raise CambrainError(_SEED_MESSAGE.format(item=item))
+        try:
+            parsed = tomllib.loads(f"v = [{text}]")["v"]
+        except tomllib.TOMLDecodeError:
+            values = [(v.strip(), v.strip()) for v in text.split(",")]
+        else:
+            if key == "scenario" and any(isinstance(v, dict) and "seed" in v for v in parsed):
+                raise CambrainError(_SEED_MESSAGE.format(item=item))
+            values = [(v if isinstance(v, str) else toml_text(v), toml_text(v)) for v in parsed]
+        if not values:
+            raise CambrainError(f"--set '{item}' has no values")
+        grid.append((key, values))
     return grid
+
+
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def toml_text(value: Any) -> str:
+    """A value parsed from TOML, written back as TOML (inline form)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, datetime.date | datetime.time):
+        return value.isoformat()
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_text(v) for v in value) + "]"
+    if isinstance(value, dict):
+        items = (f"{k if _BARE_KEY.fullmatch(k) else _toml_string(k)} = {toml_text(v)}"
+                 for k, v in value.items())
+        return "{" + ", ".join(items) + "}"
+    raise TypeError(f"not a TOML value: {value!r}")  # pragma: no cover
+
+
+def _toml_string(s: str) -> str:
+    out = []
+    for ch in s:
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 def one_run(path: str, overrides: list[str]) -> dict[str, Any]:
@@ -62,15 +148,18 @@ def one_run(path: str, overrides: list[str]) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid)
+    keys = [k for k, _ in grid]
     base = [] if args.steps is None else [f"scenario.max_steps={args.steps}"]
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     combos = list(itertools.product(*[[(k, v) for v in vs] for k, vs in grid])) or [()]
     jobs = []
     for combo in combos:
+        params = {k: label for k, (label, _) in combo}
         for seed in seeds:
-            overrides = [*base, *(f"{k}={v}" for k, v in combo), f"scenario.seed={seed}"]
+            overrides = [*base, *(f"{k}={text}" for k, (_, text) in combo),
+                         f"scenario.seed={seed}"]
             load_scenario(args.scenario, overrides)  # bad input fails here, before any run
-            jobs.append((dict(combo), seed, overrides))
+            jobs.append((params, seed, overrides))
     rows = []
     show = not args.json and sys.stderr.isatty()
     with make_executor(args.workers, args.dask) as ex, Progress(
@@ -83,21 +172,35 @@ def run(args: argparse.Namespace) -> int:
             rows.append({**params, "seed": seed, **_flat(result)})
             progress.advance(bar)
     _write_csv(Path(args.out), rows)
-    summary = _summarise(rows, [k for k, _ in grid])
+    summary = _summarise(rows, keys)
     if args.json:
         print_json({"runs": rows, "summary": summary, "csv": args.out})
-        return 0
-    t = Table(title=f"sweep {args.scenario}, seeds {args.seeds}")
-    for col in [k for k, _ in grid] + ["runs", "alive", "mean steps", "mean recharges",
-                                       "mean collisions"]:
-        t.add_column(col, justify="right")
+        return _warn_failures(rows, keys)
+    t = Table(title=escape(f"sweep {args.scenario}, seeds {args.seeds}"))
+    for col in [*keys, "runs", "errors", "alive", "mean steps", "mean recharges",
+                "mean collisions"]:
+        t.add_column(escape(col), justify="right")
     for s in summary:
-        t.add_row(*[str(s[k]) for k, _ in grid], str(s["runs"]), f"{s['alive']:.0%}",
-                  f"{s['mean_steps']:.0f}", f"{s['mean_recharges']:.1f}",
-                  f"{s['mean_collisions']:.1f}")
+        t.add_row(*[escape(str(s[k])) for k in keys], str(s["runs"]), str(s["errors"]),
+                  f"{s['alive']:.0%}", f"{s['mean_steps']:.0f}",
+                  f"{s['mean_recharges']:.1f}", f"{s['mean_collisions']:.1f}",
+                  style="red" if s["errors"] else None)
     console.print(t)
-    console.print(f"{len(rows)} runs written to {args.out}")
-    return 0
+    console.print(escape(f"{len(rows)} runs written to {args.out}"))
+    return _warn_failures(rows, keys)
+
+
+def _warn_failures(rows: list[dict[str, Any]], keys: list[str]) -> int:
+    """One line on stderr about the first failed run, if any; the exit status (1 if any)."""
+    failed = [r for r in rows if r.get("error")]
+    if not failed:
+        return 0
+    first = failed[0]
+    where = ", ".join([f"seed {first['seed']}", *(f"{k}={first[k]}" for k in keys)])
+    message = " ".join(str(first["error"]).split())
+    print(f"warning: {len(failed)} of {len(rows)} runs failed; first ({where}): {message}",
+          file=sys.stderr)
+    return 1
 
 
 def _flat(result: dict[str, Any]) -> dict[str, Any]:
@@ -116,6 +219,8 @@ def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
 
 
 def _summarise(rows: list[dict[str, Any]], keys: list[str]) -> list[dict[str, Any]]:
+    """One entry per combination of values; a run that failed is counted in ``errors``
+    and never as alive (its ``alive`` field is whatever it was when it failed)."""
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(tuple(r.get(k) for k in keys), []).append(r)
@@ -123,7 +228,8 @@ def _summarise(rows: list[dict[str, Any]], keys: list[str]) -> list[dict[str, An
     for values, rs in groups.items():
         n = len(rs)
         out.append({**dict(zip(keys, values, strict=True)), "runs": n,
-                    "alive": sum(r["alive"] for r in rs) / n,
+                    "errors": sum(bool(r.get("error")) for r in rs),
+                    "alive": sum(bool(r["alive"]) and not r.get("error") for r in rs) / n,
                     "mean_steps": sum(r["steps"] for r in rs) / n,
                     "mean_recharges": sum(r["recharges"] for r in rs) / n,
                     "mean_collisions": sum(r["collisions"] for r in rs) / n})
