@@ -96,9 +96,9 @@ def test_resume_refuses_a_different_config(tmp_path):
     evo = Evolution(MatchBytes(), GAConfig(population=6, generations=3), ckpt)
     with InlineExecutor() as ex:
         evo.run(ex, stop_after=1)
-    with pytest.raises(ValueError, match="was made with"):
+    with pytest.raises(ValueError, match=r"made with population = 6 \(given: 8\)$"):
         Evolution.resume(MatchBytes(), ckpt, GAConfig(population=8, generations=3))
-    with pytest.raises(ValueError, match="is for task"):
+    with pytest.raises(ValueError, match=r"task parameters length = \d+ \(given: 16\)$"):
         Evolution.resume(MatchBytes(length=16), ckpt)
 
 

@@ -115,5 +115,5 @@ def test_resume_refuses_a_checkpoint_from_another_training_arena(uninterrupted, 
     Evolution.resume(task, ckpt)  # the same room: fine
     monkeypatch.setattr(tasks, "TRAINING_ARENA",
                         attrs.evolve(tasks.TRAINING_ARENA, obstacles=()))
-    with pytest.raises(ValueError, match="is for task"):
+    with pytest.raises(ValueError, match=r"task parameters arena_sha = '\w+' \(given: '\w+'\)$"):
         Evolution.resume(task, ckpt)

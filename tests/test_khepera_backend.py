@@ -8,8 +8,8 @@ import pytest
 
 from cambrain.core import MotorCommand, ScenarioError, default_registry, load_scenario
 from cambrain.core.arena import Arena, BatterySpec, Box, Circle, Lamp, RobotSpec
+from cambrain.core.factories import instantiate
 from cambrain.core.interfaces import Backend, BuildContext
-from cambrain.core.run import instantiate
 from cambrain.plugins.khepera import (
     ROBOT_RADIUS,
     KheperaBackend,

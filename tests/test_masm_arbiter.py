@@ -14,7 +14,7 @@ from cambrain.core import (
     default_registry,
     load_scenario,
 )
-from cambrain.core.run import instantiate
+from cambrain.core.factories import instantiate
 from cambrain.plugins.masm import MasmArbiter
 
 from .fixed_modules import PERCEPT, Fixed

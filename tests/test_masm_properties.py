@@ -16,6 +16,12 @@ PROPS = [f"p{i}" for i in range(7)]
 GOALS = [f"g{i}" for i in range(3)]
 
 
+# 0 (the link switched off) or a real coefficient: a tiny one like 5e-324 only tests in
+# which order two float codes underflow (the normalisation to pi then blows 0 vs 5e-324
+# up to 0 vs 1)
+coefficient = st.one_of(st.just(0.0), st.floats(1e-3, 3.0))
+
+
 @st.composite
 def networks(draw, max_modules: int = 7):
     """(lists, params, situations): a random network and a few situations to cycle on.
@@ -31,9 +37,9 @@ def networks(draw, max_modules: int = 7):
     params = {
         "pi": draw(st.floats(0.5, 10.0)),
         "theta": draw(st.floats(0.1, 10.0)),
-        "phi": draw(st.floats(0.0, 3.0)),
+        "phi": draw(coefficient),
         "gamma": draw(st.floats(0.1, 3.0)),
-        "delta": draw(st.floats(0.0, 3.0)),
+        "delta": draw(coefficient),
         "names": names,
     }
     strength = st.floats(0.0, 1.0, allow_subnormal=False)

@@ -102,3 +102,18 @@ def test_a_scenario_runs_with_the_entry_point_plugin(tmp_path):
     result = json.loads(out.stdout)
     assert result["steps"] == 600 and result["selections"]["wandering"] > 300
     assert result["distance"] > 500  # it really wanders (mm)
+
+
+def test_the_example_wanderer_never_asks_for_more_than_its_speed():
+    cambrain_wander = pytest.importorskip("cambrain_wander") if not os.environ.get("CI") \
+        else __import__("cambrain_wander")
+    import numpy as np
+
+    from cambrain.core import Percept
+
+    wander = cambrain_wander.Wander(speed=80, every=3, max_turn=1.0)
+    wander.reset(np.random.default_rng(0))
+    percept = Percept(ir=np.zeros(8), light=np.full(8, 500), battery=1.0, battery_max=1.0)
+    commands = np.array([(c.left, c.right) for c in (wander.act(percept) for _ in range(300))])
+    assert np.abs(commands).max() <= 80.0
+    assert np.ptp(commands[:, 0] - commands[:, 1]) > 50  # and it still turns both ways

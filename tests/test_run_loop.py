@@ -136,3 +136,49 @@ def test_an_arbiter_command_beyond_the_robot_is_refused():
     result = build(parse_scenario(raw), reg).run()
     assert result.stop_reason == "error" and result.steps == 0
     assert "arbiter 'too_fast' failed at step 0" in result.error
+
+
+@attrs.define
+class BadReset:
+    """A behaviour module (or arbiter) whose reset fails; it never gets to act."""
+
+    def reset(self, rng):
+        raise RuntimeError("calibration lost")
+
+    def act(self, percept):
+        return MotorCommand(40.0, 40.0)
+
+    def decide(self, situation, behaviors):
+        raise AssertionError("never reached")
+
+
+class BadResetPlugin:
+    @hookimpl
+    def cambrain_register_behaviors(self, register):
+        register("bad_reset", BadReset)
+
+    @hookimpl
+    def cambrain_register_arbiters(self, register):
+        register("bad_reset", BadReset)
+
+
+@pytest.mark.parametrize("override, what", [
+    ("behaviors.going_straight.kind=bad_reset", "behaviour 'going_straight'"),
+    ("arbiter.kind=bad_reset", "arbiter 'bad_reset'"),
+])
+def test_a_failing_reset_stops_the_run_like_a_failing_step(override, what):
+    from cambrain.core import Registry, load_scenario, run_scenario
+
+    from .conftest import ARENAS
+
+    finished = []
+
+    class Watch:
+        @hookimpl
+        def cambrain_run_finished(self, run, result):
+            finished.append(result.stop_reason)
+
+    scenario = load_scenario(ARENAS / "simple-programmed.toml", [override])
+    result = run_scenario(scenario, [Watch()], Registry(extra=[BadResetPlugin()]))
+    assert result.stop_reason == "error" and result.steps == 0 and finished == ["error"]
+    assert result.error == f"{what} failed at reset: RuntimeError: calibration lost"

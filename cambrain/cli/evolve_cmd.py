@@ -12,11 +12,11 @@ from typing import Any
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from cambrain.core import CambrainError, PluginError, default_registry
-from cambrain.core.run import instantiate
+from cambrain.core import CambrainError, PluginError, ScenarioError, default_registry
+from cambrain.core.factories import instantiate
 from cambrain.core.scenario import parse_override
 
-from .output import console, err_console, print_json
+from .output import check_plot_path, console, err_console, print_json
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -51,7 +51,12 @@ def make_task(name: str, params: dict[str, Any]) -> Any:
         factory = registry.factory("tasks", name)
     except PluginError as exc:
         raise CambrainError(str(exc)) from None
-    return instantiate(factory, params, f"task {name}")
+    try:
+        return instantiate(factory, params, name)
+    except ScenarioError as exc:  # name the flag, not a scenario key: there is no scenario
+        param = (exc.key or "").partition(".")[2]
+        where = f"--param {param}: " if param else ""
+        raise CambrainError(f"evolve {name}: {where}{exc.detail}") from None
 
 
 def _given(args: argparse.Namespace) -> dict[str, Any]:
@@ -98,8 +103,10 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out or f"runs/{args.task}-seed{config.seed}.json")
     checkpoint = Path(args.checkpoint or args.resume
                       or f"runs/{args.task}-seed{config.seed}.ckpt.npz")
-    for path in (out, checkpoint, Path(args.plot or out)):  # fail now, not after the run
+    for path in (out, checkpoint):  # fail now, not after the run
         path.parent.mkdir(parents=True, exist_ok=True)
+    if args.plot:
+        check_plot_path(args.plot)
     argv = [a for a in args.argv if a != "--debug"]
     command = "cambrain " + " ".join(shlex.quote(a) for a in argv)
     if args.resume:

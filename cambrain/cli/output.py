@@ -4,13 +4,32 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
+from cambrain.core import CambrainError
+
 console = Console()
 err_console = Console(stderr=True)
+
+
+def check_plot_path(path: str, flag: str = "--plot") -> Path:
+    """Fail before a long run, not after it: a format matplotlib cannot write, or a folder
+    that cannot be made."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    formats = FigureCanvasAgg(Figure()).get_supported_filetypes()
+    out = Path(path)
+    suffix = out.suffix.lower().lstrip(".")
+    if suffix not in formats:
+        raise CambrainError(f"{flag} {path}: cannot write '{out.suffix or 'no suffix'}' files "
+                            f"(use one of: {', '.join(sorted(formats))})")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 def print_json(data: Any) -> None:

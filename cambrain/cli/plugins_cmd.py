@@ -13,7 +13,7 @@ from .output import console, err_console, print_json
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plugins", help="list plugins, their kinds and hooks")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print the list as JSON")
     p.set_defaults(func=run)
 
 
@@ -29,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
         })
         return 0
     t = Table(title="cambrain plugins")
-    for col in ("plugin", "distribution", "kinds", "hooks"):
+    for col in ("plugin", "distribution", "kinds", "observer hooks"):
         t.add_column(col, overflow="fold")
     for i in infos:
         kinds = "\n".join(f"{c}: {', '.join(ks)}" for c, ks in i.kinds.items()) or "-"
@@ -38,5 +38,5 @@ def run(args: argparse.Namespace) -> int:
         t.add_row(i.name, dist, kinds, hooks)
     console.print(t)
     for f in registry.failures:
-        err_console.print(f"[red]failed to load plugin {f.name}[/red]: {f.error}")
+        err_console.print(f"[red]plugin {f.name}[/red]: {f.error}")
     return 0

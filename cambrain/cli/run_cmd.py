@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from cambrain.core import History, build, default_registry, hookimpl, load_scenario
 
-from .output import console, err_console, print_json, result_table
+from .output import check_plot_path, console, err_console, print_json, result_table
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -21,10 +20,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--steps", type=int, help="override scenario.max_steps")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any scenario key, e.g. --set arbiter.kind=masm")
-    p.add_argument("--rerun", metavar="spawn|URL|FILE",
-                   help="open a viewer (spawn), stream to one (rerun+http://...), or save to "
-                        "FILE.rrd (default: runs/<scenario>-seed<N>.rrd)")
-    p.add_argument("--no-rerun", action="store_true", help="do not log to rerun")
+    logging = p.add_mutually_exclusive_group()
+    logging.add_argument("--rerun", metavar="spawn|URL|FILE",
+                         help="open a viewer (spawn), stream to one (rerun+http://...), or save "
+                              "to FILE.rrd (default: runs/<scenario>-seed<N>.rrd)")
+    logging.add_argument("--no-rerun", action="store_true", help="do not log to rerun")
     p.add_argument("--plot", metavar="PNG", help="save the trajectory and selection plots")
     p.add_argument("--json", action="store_true", help="print the RunResult as JSON")
     p.set_defaults(func=run)
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     registry = default_registry()
     scenario = load_scenario(args.scenario, overrides(args), registry=registry)
     if args.plot:  # fail before the run, not after it
-        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
+        check_plot_path(args.plot)
     built = build(scenario, registry)
     observers = rerun_observers(args, scenario)
     history = History() if args.plot else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -18,7 +19,12 @@ class BuildContext:
     """Handed to a component's optional ``bind(context)`` once the scenario is known.
 
     A component that needs the arena (a region, a lamp) or a file next to the scenario
-    checks it here and raises ``ValueError`` with a plain message if it is wrong.
+    checks it here and raises ``ValueError`` with a plain message if it is wrong; a message
+    that starts with a parameter's name (``speed must be ...``) is reported under its key.
+
+    ``max_speed`` is the backend's wheel-speed limit in mm/s (``inf`` if the backend does
+    not declare one, and while the backend itself is being bound); a module whose speed
+    parameters exceed it can refuse them here instead of failing in the first step.
     """
 
     arena: Arena
@@ -28,6 +34,7 @@ class BuildContext:
     base_dir: Path
     sensors: tuple[str, ...] = ()
     goals: tuple[str, ...] = ()
+    max_speed: float = math.inf
 
 
 @runtime_checkable

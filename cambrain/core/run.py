@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Iterable, Sequence
 from typing import Any
@@ -11,61 +10,20 @@ import attrs
 import numpy as np
 
 from .errors import CambrainError, ScenarioError
+from .factories import instantiate
 from .interfaces import Arbiter, Backend, Behavior, BuildContext, Module
 from .registry import Registry, default_registry
-from .scenario import MAX_STEPS_LIMIT, Scenario, check_kinds
+from .scenario import MAX_STEPS_LIMIT, Scenario, check_kinds, non_parameter_keys
 from .types import Decision, MotorCommand, Percept, RunResult, Situation, StepRecord
 
 
 class StepFailure(CambrainError):
-    """A component failed during a step; names what failed and when."""
+    """A component failed during a step (or at reset); names what failed and when."""
 
-    def __init__(self, what: str, step: int, cause: str) -> None:
+    def __init__(self, what: str, step: int, cause: str, when: str = "") -> None:
         self.what, self.step, self.cause = what, step, cause
-        super().__init__(f"{what} failed at step {step}: {cause}")
-
-
-def instantiate(factory: Any, params: dict[str, Any], key: str,
-                context: BuildContext | None = None) -> Any:
-    """Call a plugin factory with a scenario table's parameters; bad ones -> ScenarioError."""
-    try:
-        obj = factory(**params)
-    except TypeError as exc:
-        raise ScenarioError(explain_type_error(factory, params, exc), key=key) from None
-    except ScenarioError as exc:
-        raise exc.located(key_prefix=key) from None
-    except ValueError as exc:
-        raise ScenarioError(str(exc), key=_param_key(key, params, str(exc))) from None
-    bind = getattr(obj, "bind", None)
-    if context is not None and callable(bind):
-        try:
-            bind(context)
-        except ScenarioError as exc:
-            raise exc.located(key_prefix=key) from None
-        except (ValueError, TypeError, OSError) as exc:
-            raise ScenarioError(str(exc), key=key) from None
-    return obj
-
-
-def _param_key(key: str, params: dict[str, Any], message: str) -> str:
-    """``arbiter.pi`` rather than ``arbiter`` when the message is about one parameter."""
-    named = [p for p in params if message.startswith((f"{p} ", f"'{p}'", f"{p}:", f"{p}="))]
-    return f"{key}.{named[0]}" if len(named) == 1 else key
-
-
-def explain_type_error(factory: Any, params: dict[str, Any], exc: TypeError) -> str:
-    try:
-        sig = inspect.signature(factory)
-    except (TypeError, ValueError):
-        return f"bad parameters {sorted(params)}: {exc}"
-    accepted = [p for p in sig.parameters if not p.startswith("_")]
-    if not any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
-        unknown = [k for k in params if k not in sig.parameters]
-        if unknown:
-            return (f"unknown parameter '{unknown[0]}' (this kind accepts: "
-                    f"{', '.join(accepted) or 'no parameters'})")
-    return f"{exc} (this kind accepts: {', '.join(accepted) or 'no parameters'})"
-
+        self.when = when or f"step {step}"
+        super().__init__(f"{what} failed at {self.when}: {cause}")
 
 def check_command(what: str, step: int, cmd: Any, max_speed: float) -> None:
     """A command must be a MotorCommand within the robot's wheel-speed range."""
@@ -160,10 +118,12 @@ class Run:
     def _loop(self, result: RunResult, hook: Any) -> None:
         sc = self.scenario
         seeds = np.random.SeedSequence(sc.seed).spawn(len(self.behaviors) + 1)
-        percept = self.backend.reset(sc.seed)
+        percept = _at_reset(f"backend '{sc.backend.kind}'", self.backend.reset, sc.seed)
         for behavior, ss in zip(self.behaviors, seeds[1:], strict=True):
-            behavior.module.reset(np.random.default_rng(ss))
-        self.arbiter.reset(np.random.default_rng(seeds[0]))
+            _at_reset(f"behaviour '{behavior.name}'", behavior.module.reset,
+                      np.random.default_rng(ss))
+        _at_reset(f"arbiter '{sc.arbiter.kind}'", self.arbiter.reset,
+                  np.random.default_rng(seeds[0]))
         _observe(hook.cambrain_run_started, -1, run=self)
         battery_sum = 0.0
         was_colliding = was_recharging = False
@@ -210,6 +170,16 @@ class Run:
                 break
 
 
+def _at_reset(what: str, reset: Any, arg: Any) -> Any:
+    """A component's ``reset``; a failure names the component, like a failure in a step."""
+    try:
+        return reset(arg)
+    except StepFailure:
+        raise
+    except Exception as exc:
+        raise StepFailure(what, 0, f"{type(exc).__name__}: {exc}", when="reset") from exc
+
+
 def _read(what: str, step: int, fn: Any, percept: Percept) -> float:
     """A sensor's value or a goal's strength; a failure names the component and step."""
     try:
@@ -226,6 +196,19 @@ def _observe(hook_caller: Any, step: int, **kwargs: Any) -> None:
         raise
     except Exception as exc:
         raise StepFailure("an observer", max(step, 0), f"{type(exc).__name__}: {exc}") from exc
+
+
+#: What the core gives every backend besides its table's parameters, and where it comes from.
+BACKEND_INPUTS = {"arena": "arena", "robot": "robot", "dt": "scenario.dt"}
+
+
+def _max_speed(backend: Any) -> float:
+    """The backend's wheel-speed limit in mm/s; no limit if it does not say (or says nonsense)."""
+    try:
+        value = float(getattr(backend, "max_speed", math.inf))
+    except (TypeError, ValueError):
+        return math.inf
+    return value if value > 0 else math.inf
 
 
 def build(scenario: Scenario, registry: Registry | None = None,
@@ -245,11 +228,14 @@ def _build(scenario: Scenario, registry: Registry, max_steps: int | None) -> Run
 
     def make(category: str, spec: Any, extra: dict[str, Any] | None = None) -> Any:
         params = {**spec.params, **(extra or {})}
-        return instantiate(registry.factory(category, spec.kind), params, spec.key, ctx)
+        return instantiate(registry.factory(category, spec.kind), params, spec.key, ctx,
+                           outer=BACKEND_INPUTS if extra else None,
+                           format_keys=non_parameter_keys(spec.key)[1:])
 
     backend = make("backends", scenario.backend,
                    {"arena": scenario.arena, "robot": scenario.robot, "dt": scenario.dt})
-    max_speed = float(getattr(backend, "max_speed", math.inf))
+    max_speed = _max_speed(backend)
+    ctx = attrs.evolve(ctx, max_speed=max_speed)
     sensors = {n: make("sensors", s) for n, s in scenario.sensors.items()}
     goals = {n: make("goals", g) for n, g in scenario.goals.items()}
     behaviors = []

@@ -16,7 +16,21 @@ from .errors import ScenarioError
 from .tables import Table, check_numbers, describe, one_of
 
 MAX_STEPS_LIMIT = 100_000_000
+#: Keys of a behaviour table that belong to the scenario format (the network's lists),
+#: not to the behaviour's module; every other key is a module parameter.
 RESERVED_BEHAVIOR_KEYS = ("kind", "preconditions", "add", "delete", "priority", "gain")
+#: Keys of a goal table that are not parameters of the goal kind.
+RESERVED_GOAL_KEYS = ("kind", "protected")
+
+
+def non_parameter_keys(table_key: str) -> tuple[str, ...]:
+    """The keys of the table at ``table_key`` that are not parameters of its kind."""
+    parts = table_key.split(".")
+    if len(parts) == 2 and parts[0] == "behaviors":
+        return RESERVED_BEHAVIOR_KEYS
+    if len(parts) == 2 and parts[0] == "goals":
+        return RESERVED_GOAL_KEYS
+    return ("kind",)
 
 
 @attrs.frozen
@@ -96,7 +110,10 @@ def load_scenario(path: str | Path, overrides: Iterable[str] | Mapping[str, Any]
 
 
 def parse_override(item: str) -> tuple[str, Any]:
-    """``a.b=value``: the value is read as TOML (numbers, booleans, lists), else as a string."""
+    """``a.b=value``: the value is read as TOML (numbers, booleans, lists), else as a string.
+
+    See :func:`apply_overrides` for what setting a ``kind`` does to the rest of its table.
+    """
     if "=" not in item:
         raise ScenarioError(f"override '{item}' must look like key.path=value")
     key, text = item.split("=", 1)
@@ -111,6 +128,16 @@ def parse_override(item: str) -> tuple[str, Any]:
 
 
 def apply_overrides(raw: dict[str, Any], overrides: Iterable[str] | Mapping[str, Any]) -> dict:
+    """A copy of ``raw`` with ``key.path=value`` overrides applied in order.
+
+    Changing a component's kind starts its table afresh: when an override sets ``X.kind``
+    to another kind than the table has, the table's parameters for the old kind are
+    dropped (``arbiter.kind=priority`` on a ``masm`` arbiter forgets ``pi``, ``theta``...).
+    Keys of the scenario format stay: a behaviour keeps ``preconditions``, ``add``,
+    ``delete``, ``priority`` and ``gain``, a goal keeps ``protected``. Overrides later in
+    the same list may add parameters again: ``["arbiter.kind=vote", "arbiter.width=3"]``
+    keeps ``width``. Setting a kind to the one the table already has changes nothing.
+    """
     raw = copy.deepcopy(raw)
     items = overrides.items() if isinstance(overrides, Mapping) else map(parse_override,
                                                                           overrides)
@@ -123,6 +150,10 @@ def apply_overrides(raw: dict[str, Any], overrides: Iterable[str] | Mapping[str,
                 where = ".".join(parts[:i + 1])
                 raise ScenarioError(f"cannot set '{key}': '{where}' is not a table", key=key)
             node = child
+        if parts[-1] == "kind" and "kind" in node and node["kind"] != value:
+            keep = non_parameter_keys(".".join(parts[:-1]))
+            for name in [k for k in node if k not in keep]:
+                del node[name]
         node[parts[-1]] = value
     return raw
 

@@ -17,11 +17,21 @@ _TYPE_NAMES = {bool: "a boolean", int: "an integer", float: "a number", str: "a 
                list: "a list", dict: "a table"}
 
 
+_SHOWN = 60  # characters of a value shown in a message
+
+
+def show(value: Any) -> str:
+    """A value as a message shows it: its repr, shortened if long."""
+    text = repr(value)
+    return text if len(text) <= _SHOWN else f"{text[:_SHOWN - 4]} ...{text[-1]}"
+
+
 def describe(value: Any) -> str:
+    """``string 'fast'``, ``list [300, 400, 50]``: the type in words and the value."""
     for t, name in ((bool, "boolean"), (int, "integer"), (float, "number"), (str, "string"),
-                    (list, "list"), (dict, "table")):
+                    (list, "list"), (Mapping, "table")):
         if isinstance(value, t):
-            return f"{name} {value!r}" if t not in (list, dict) else name
+            return f"{name} {show(dict(value) if t is Mapping else value)}"
     return type(value).__name__
 
 

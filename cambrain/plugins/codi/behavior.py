@@ -45,6 +45,10 @@ class CoDiModule:
         self._controller: Controller | None = None
 
     def bind(self, context: BuildContext) -> None:
+        limit = getattr(context, "max_speed", float("inf"))
+        if self.max_speed > limit:
+            raise ValueError(f"max_speed must be at most the robot's {limit:g} mm/s, "
+                             f"got {self.max_speed:g}")
         self._load(Path(context.base_dir))
 
     def _load(self, base_dir: Path) -> None:

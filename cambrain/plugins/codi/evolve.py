@@ -47,6 +47,12 @@ class EvolutionTask(Protocol):
     def describe(self) -> dict[str, Any]: ...
 
 
+def _differences(saved: dict[str, Any], given: dict[str, Any]) -> str:
+    """Only what differs, e.g. ``steps = 400 (given: 50)``: the full dicts are unreadable."""
+    keys = [k for k in {**saved, **given} if saved.get(k) != given.get(k)]
+    return ", ".join(f"{k} = {saved.get(k)!r} (given: {given.get(k)!r})" for k in keys)
+
+
 def _positive(instance: Any, attribute: attrs.Attribute, value: int) -> None:
     if value < 1:
         raise ValueError(f"{attribute.name} must be >= 1, got {value}")
@@ -54,7 +60,7 @@ def _positive(instance: Any, attribute: attrs.Attribute, value: int) -> None:
 
 @attrs.frozen
 class GAConfig:
-    population: int = attrs.field(default=40, validator=_positive)
+    population: int = attrs.field(default=40)
     generations: int = attrs.field(default=30, validator=_positive)
     seed: int = attrs.field(default=0, validator=attrs.validators.ge(0))
     mutation_rate: float = 0.01
@@ -173,10 +179,14 @@ class Evolution:
         arrays, meta = load_checkpoint(path)
         saved = GAConfig(**meta["config"])
         if config is not None and attrs.asdict(config) != attrs.asdict(saved):
-            raise ValueError(f"checkpoint {path} was made with {saved}, not {config}")
-        if meta["task"] != task.name or meta["task_params"] != _jsonable(task.describe()):
-            raise ValueError(f"checkpoint {path} is for task {meta['task']} "
-                             f"{meta['task_params']}, not {task.name} {task.describe()}")
+            raise ValueError(f"checkpoint {path} was made with "
+                             f"{_differences(attrs.asdict(saved), attrs.asdict(config))}")
+        if meta["task"] != task.name:
+            raise ValueError(f"checkpoint {path} is for task {meta['task']}, not {task.name}")
+        params = _jsonable(task.describe())
+        if meta["task_params"] != params:
+            raise ValueError(f"checkpoint {path} was made with task parameters "
+                             f"{_differences(meta['task_params'], params)}")
         evo = cls(task, saved, path)
         evo.population = arrays["population"]
         evo.fitness = arrays.get("fitness")

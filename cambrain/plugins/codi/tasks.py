@@ -53,6 +53,17 @@ def _at_least(low: float):
     return check
 
 
+def _flag(value: Any) -> bool:
+    """``true``/``false`` (or 1/0): ``bool("maybe")`` would silently be True."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, int) and value in (0, 1):
+        return bool(value)
+    if isinstance(value, str) and value.lower() in ("true", "false"):
+        return value.lower() == "true"
+    raise ValueError(f"must be true or false, got {value!r}")
+
+
 def _fraction(instance: Any, attribute: attrs.Attribute, value: float) -> None:
     if not 0.0 <= value <= 1.0:
         raise ValueError(f"{attribute.name} must be in [0, 1], got {value}")
@@ -170,7 +181,7 @@ class AvoidObstacle(CoDiTask):
     to the wheel they must brake to turn away (left obstacle: brake the right wheel).
     """
 
-    crossed: bool = attrs.field(default=True, converter=bool)
+    crossed: bool = attrs.field(default=True, converter=_flag)
     collision_penalty: float = attrs.field(default=100.0, converter=float,
                                            validator=_at_least(0.0))
 

@@ -41,8 +41,10 @@ class KheperaBackend:
         self.start = np.array([[robot.x, robot.y, robot.heading]], float)
         clear = self.batch.world.clearance(self.start[:, :2])[0] - ROBOT_RADIUS
         if clear < 0.0:
-            raise ValueError(f"the robot's start ({robot.x}, {robot.y}) overlaps a wall or "
-                             f"obstacle by {-clear:.1f} mm")
+            # "robot.start.at ...": the core reports it under that key, not under 'backend'
+            raise ValueError(f"robot.start.at [{robot.x:g}, {robot.y:g}]: the robot (radius "
+                             f"{ROBOT_RADIUS:g} mm) overlaps a wall or obstacle by "
+                             f"{-clear:.1f} mm")
         self.battery = Battery(robot.battery)
         self._regions = list(arena.regions.items())
         self._region_keys = [f"in_{name}" for name, _ in self._regions]

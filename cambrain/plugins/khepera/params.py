@@ -1,7 +1,9 @@
 """Validation of the scenario ``[backend]`` parameters, with plain ValueError messages.
 
 The core turns a ValueError into a ScenarioError naming the key, so messages here say what
-was wrong and what is allowed, nothing more.
+was wrong and what is allowed, nothing more. A message starts with the parameter's key
+inside the backend's table (``noise.ir must be ...``) so that the core can name it in full
+(``backend.noise.ir``).
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ class Noise:
         allowed = [f.name for f in attrs.fields(cls)]
         for key in value:
             if key not in allowed:
-                raise ValueError(f"unknown noise key '{key}' (allowed: {', '.join(allowed)})")
+                raise ValueError(f"noise.{key}: unknown noise key '{key}' (allowed: "
+                                 f"{', '.join(allowed)})")
         amps = {k: _amplitude(k, v) for k, v in value.items()}
         return cls(**amps)
 

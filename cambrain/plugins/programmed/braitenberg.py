@@ -9,9 +9,9 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import MotorCommand, Percept
+from cambrain.core import BuildContext, MotorCommand, Percept
 
-from .simple import _speed
+from .simple import _speed, check_speeds
 
 # Weights of the six front IR sensors (left to right) on the turning tendency.
 _AVOID_WEIGHTS = np.array([0.5, 0.8, 1.0, -1.0, -0.8, -0.5, 0.0, 0.0])
@@ -27,6 +27,9 @@ class AvoidObstacle:
 
     speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
     gain: float = attrs.field(default=1.2, converter=float)
+
+    def bind(self, context: BuildContext) -> None:
+        check_speeds(self, context, "speed")
 
     def reset(self, rng: np.random.Generator) -> None:
         pass
@@ -50,6 +53,9 @@ class FollowLight:
 
     speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
     dark: float = attrs.field(default=500.0, converter=float)
+
+    def bind(self, context: BuildContext) -> None:
+        check_speeds(self, context, "speed")
 
     def reset(self, rng: np.random.Generator) -> None:
         pass

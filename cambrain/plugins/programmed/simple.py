@@ -5,12 +5,22 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import MotorCommand, Percept
+from cambrain.core import BuildContext, MotorCommand, Percept
 
 
 def _speed(instance, attribute, value):
     if not -1000.0 <= value <= 1000.0:
         raise ValueError(f"{attribute.name} must be a speed in mm/s within +-1000, got {value}")
+
+
+def check_speeds(module: object, context: BuildContext, *names: str) -> None:
+    """Refuse, when the scenario is built, a speed the robot cannot drive."""
+    limit = context.max_speed
+    for name in names:
+        value = getattr(module, name)
+        if abs(value) > limit:
+            raise ValueError(f"{name} {value} mm/s is beyond the robot's +-{limit} mm/s "
+                             f"(the backend's max_speed)")
 
 
 @attrs.define
@@ -34,6 +44,9 @@ class Recharge:
         if not 0.0 <= self.resume <= self.until:
             raise ValueError(f"resume must be in [0, until = {self.until}], got {self.resume}")
 
+    def bind(self, context: BuildContext) -> None:
+        check_speeds(self, context, "leave_speed")
+
     def reset(self, rng: np.random.Generator) -> None:
         self._charging = True
 
@@ -53,6 +66,9 @@ class GoStraight:
     """Both wheels at the same speed."""
 
     speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
+
+    def bind(self, context: BuildContext) -> None:
+        check_speeds(self, context, "speed")
 
     def reset(self, rng: np.random.Generator) -> None:
         pass

@@ -18,6 +18,15 @@ def _one_of(options):
     return check
 
 
+def _bound(value):
+    """A number or None: a string bound would only fail at the first comparison."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or value != value:
+        raise ValueError(f"a bound must be a number, got {value!r}")
+    return float(value)
+
+
 @attrs.frozen
 class InRegion:
     """True while the robot is inside a named arena region (the backend reports ``in_<name>``)."""
@@ -39,8 +48,8 @@ class Threshold:
 
     reading: str = attrs.field(validator=_one_of(READINGS))
     reduce: str = attrs.field(default="max", validator=_one_of(tuple(REDUCERS)))
-    above: float | None = None
-    below: float | None = None
+    above: float | None = attrs.field(default=None, converter=_bound)
+    below: float | None = attrs.field(default=None, converter=_bound)
     index: list[int] | None = None
 
     def __attrs_post_init__(self) -> None:

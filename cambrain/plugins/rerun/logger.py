@@ -112,6 +112,10 @@ class RerunLogger:
             if columns is not None:
                 columns.send(rec)
             rec.flush()
+        except RuntimeError as exc:  # e.g. no viewer at the URL: the run stands, its log not
+            if result.error is None:
+                where = "the spawned viewer" if self.kind == "spawn" else self.sink
+                result.error = f"rerun could not deliver the recording to {where}: {exc}"
         finally:
             rec.disconnect()
             self.rec, self._columns = None, None

@@ -14,7 +14,8 @@ from cambrain.core import MotorCommand, Percept, hookimpl
 
 @attrs.define
 class Wander:
-    """Drive forward and pick a new random curvature every ``every`` steps (seeded)."""
+    """Drive forward and pick a new random curvature every ``every`` steps (seeded); the
+    faster wheel runs at ``speed``, which the robot's limit bounds."""
 
     speed: float = attrs.field(default=50.0, converter=float)
     every: int = attrs.field(default=20, validator=attrs.validators.ge(1))
@@ -36,7 +37,9 @@ class Wander:
         if self._count % self.every == 0:
             self._turn = float(self._rng.uniform(-self.max_turn, self.max_turn))
         self._count += 1
-        return MotorCommand(self.speed * (1 - self._turn), self.speed * (1 + self._turn))
+        # the outer wheel keeps the speed, the inner one slows: never beyond ``speed``
+        return MotorCommand(self.speed * min(1.0, 1.0 - self._turn),
+                            self.speed * min(1.0, 1.0 + self._turn))
 
 
 @hookimpl
