@@ -47,3 +47,19 @@ def test_fact_and_battery_propositions():
 def test_bad_bounds_are_caught_by_check(override, fragment, capsys):
     assert main(["check", str(ARENAS / "simple.toml"), "--set", override]) == 2
     assert fragment in capsys.readouterr().err
+
+
+def test_a_misspelt_fact_is_caught_by_check_and_the_backend_lists_its_facts(capsys):
+    assert main(["check", str(ARENAS / "simple.toml"),
+                 "--set", "sensors.near_recharge.fact=distance_to_lite"]) == 2
+    err = capsys.readouterr().err
+    assert "key 'sensors.near_recharge.fact': fact 'distance_to_lite' is not reported" in err
+    assert "distance_to_light, in_recharge_area" in err
+
+
+def test_the_khepera_backend_reports_exactly_the_facts_it_declares():
+    from cambrain.core import MotorCommand, build, load_scenario
+
+    backend = build(load_scenario(ARENAS / "chaotic.toml")).backend
+    for percept in (backend.reset(3), backend.step(MotorCommand(50.0, 40.0))):
+        assert sorted(percept.info) == sorted(backend.facts())

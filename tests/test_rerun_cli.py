@@ -14,7 +14,7 @@ import attrs
 import pytest
 
 from cambrain.cli import main, run_cmd
-from cambrain.core import MotorCommand, default_registry, hookimpl, load_scenario, run_scenario
+from cambrain.core import MotorCommand, Registry, hookimpl, load_scenario, run_scenario
 from cambrain.plugins.rerun import RerunLogger
 
 from .net import free_port, unavailable
@@ -83,12 +83,9 @@ class OverheatsPlugin:
 def test_a_failing_cli_run_keeps_its_recording(tmp_path, monkeypatch, capsys):
     """A module that raises stops the run with an error and exit 1; the steps so far stay
     in the recording. (The CLI's registry gets the test plugin; the rest is the real CLI.)"""
-    def registry():
-        reg = default_registry()
-        reg.add(OverheatsPlugin(), "overheats")
-        return reg
-
-    monkeypatch.setattr(run_cmd, "default_registry", registry)
+    reg = Registry()  # a fresh one: the process-wide default must not keep the test plugin
+    reg.add(OverheatsPlugin(), "overheats")
+    monkeypatch.setattr(run_cmd, "default_registry", lambda: reg)
     monkeypatch.chdir(tmp_path)
     code = main(["run", str(SIMPLE), "--steps", "3000",
                  "--set", "behaviors.going_straight.kind=overheats"])

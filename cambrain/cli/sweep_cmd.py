@@ -182,8 +182,8 @@ def run(args: argparse.Namespace) -> int:
         t.add_column(escape(col), justify="right")
     for s in summary:
         t.add_row(*[escape(str(s[k])) for k in keys], str(s["runs"]), str(s["errors"]),
-                  f"{s['alive']:.0%}", f"{s['mean_steps']:.0f}",
-                  f"{s['mean_recharges']:.1f}", f"{s['mean_collisions']:.1f}",
+                  f"{s['alive']:.0%}", _cell(s["mean_steps"], 0),
+                  _cell(s["mean_recharges"], 1), _cell(s["mean_collisions"], 1),
                   style="red" if s["errors"] else None)
     console.print(t)
     console.print(escape(f"{len(rows)} runs written to {args.out}"))
@@ -219,18 +219,25 @@ def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
 
 
 def _summarise(rows: list[dict[str, Any]], keys: list[str]) -> list[dict[str, Any]]:
-    """One entry per combination of values; a run that failed is counted in ``errors``
-    and never as alive (its ``alive`` field is whatever it was when it failed)."""
+    """One entry per combination of values; a run that failed is counted in ``errors``,
+    never as alive, and left out of the means (None when every run of a group failed)."""
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(tuple(r.get(k) for k in keys), []).append(r)
     out = []
     for values, rs in groups.items():
         n = len(rs)
-        out.append({**dict(zip(keys, values, strict=True)), "runs": n,
-                    "errors": sum(bool(r.get("error")) for r in rs),
-                    "alive": sum(bool(r["alive"]) and not r.get("error") for r in rs) / n,
-                    "mean_steps": sum(r["steps"] for r in rs) / n,
-                    "mean_recharges": sum(r["recharges"] for r in rs) / n,
-                    "mean_collisions": sum(r["collisions"] for r in rs) / n})
+        done = [r for r in rs if not r.get("error")]  # a failed run's counts are cut short
+
+        def mean(field: str, done: list = done) -> float | None:
+            return sum(r[field] for r in done) / len(done) if done else None
+
+        out.append({**dict(zip(keys, values, strict=True)), "runs": n, "errors": n - len(done),
+                    "alive": sum(bool(r["alive"]) for r in done) / n,
+                    "mean_steps": mean("steps"), "mean_recharges": mean("recharges"),
+                    "mean_collisions": mean("collisions")})
     return out
+
+
+def _cell(value: float | None, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"

@@ -25,6 +25,8 @@ class BuildContext:
     ``max_speed`` is the backend's wheel-speed limit in mm/s (``inf`` if the backend does
     not declare one, and while the backend itself is being bound); a module whose speed
     parameters exceed it can refuse them here instead of failing in the first step.
+    ``facts`` names what the backend reports in ``Percept.info`` (None if it does not say),
+    so that a proposition on a misspelt fact fails at check time too.
     """
 
     arena: Arena
@@ -35,6 +37,7 @@ class BuildContext:
     sensors: tuple[str, ...] = ()
     goals: tuple[str, ...] = ()
     max_speed: float = math.inf
+    facts: tuple[str, ...] | None = None
 
 
 @runtime_checkable
@@ -105,3 +108,5 @@ class Backend(Protocol):
     def alive(self) -> bool: ...
 
     def geometry(self) -> Mapping[str, Any]: ...
+
+    # Optional: ``facts() -> tuple[str, ...]``, the keys of ``Percept.info`` it reports.

@@ -235,7 +235,9 @@ def _build(scenario: Scenario, registry: Registry, max_steps: int | None) -> Run
     backend = make("backends", scenario.backend,
                    {"arena": scenario.arena, "robot": scenario.robot, "dt": scenario.dt})
     max_speed = _max_speed(backend)
-    ctx = attrs.evolve(ctx, max_speed=max_speed)
+    facts = getattr(backend, "facts", None)
+    ctx = attrs.evolve(ctx, max_speed=max_speed,
+                       facts=tuple(facts()) if callable(facts) else None)
     sensors = {n: make("sensors", s) for n, s in scenario.sensors.items()}
     goals = {n: make("goals", g) for n, g in scenario.goals.items()}
     behaviors = []

@@ -92,6 +92,11 @@ class KheperaBackend:
                        battery_max=self._battery_max, info=info, pose=Pose(x, y, heading),
                        time=time)
 
+    def facts(self) -> tuple[str, ...]:
+        """The keys of ``Percept.info`` (propositions on other names are refused at build)."""
+        return ("collided", "distance_to_light", "recharged", "speed_left", "speed_right",
+                *self._region_keys)
+
     def geometry(self) -> dict[str, Any]:
         """Static arena description plus the robot's body and sensor layout."""
         geo = describe(self.arena, self.batch.world)

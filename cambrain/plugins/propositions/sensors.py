@@ -77,6 +77,11 @@ class FactCompare:
     value_: float = attrs.field(alias="value", converter=float)
     below: bool = True
 
+    def bind(self, context: BuildContext) -> None:
+        if context.facts is not None and self.fact not in context.facts:
+            raise ValueError(f"fact '{self.fact}' is not reported by the backend "
+                             f"(it reports: {', '.join(sorted(context.facts))})")
+
     def value(self, percept: Percept) -> float:
         try:
             x = percept.info[self.fact]
