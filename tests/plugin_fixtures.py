@@ -85,3 +85,36 @@ def point_scenario_raw(steps: int = 100, battery: float = 1000.0) -> dict:
         },
         "arbiter": {"kind": "priority"},
     }
+
+
+class BreaksDown:
+    """A behaviour module that drives straight for ``after`` acts and then raises: a run
+    that fails part-way, for tests of what a failed run leaves behind."""
+
+    def __init__(self, after: int = 5) -> None:
+        self.after, self.acts = after, 0
+
+    def reset(self, rng):
+        self.acts = 0
+
+    def act(self, percept):
+        self.acts += 1
+        if self.acts > self.after:
+            raise RuntimeError("motor driver overheated")
+        return MotorCommand(50.0, 50.0)
+
+
+class BreaksDownPlugin:
+    @hookimpl
+    def cambrain_register_behaviors(self, register):
+        register("breaks_down", BreaksDown)
+
+
+def registry_with_breaks_down():
+    """A fresh registry (the process-wide default must not keep a test plugin) with the
+    ``breaks_down`` behaviour kind added."""
+    from cambrain.core import Registry
+
+    registry = Registry()
+    registry.add(BreaksDownPlugin(), "breaks_down")
+    return registry

@@ -10,14 +10,14 @@ import sys
 import time
 from pathlib import Path
 
-import attrs
 import pytest
 
 from cambrain.cli import main, run_cmd
-from cambrain.core import MotorCommand, Registry, hookimpl, load_scenario, run_scenario
+from cambrain.core import load_scenario, run_scenario
 from cambrain.plugins.rerun import RerunLogger
 
 from .net import free_port, unavailable
+from .plugin_fixtures import registry_with_breaks_down
 from .test_rerun_recording import SIMPLE, read_recording
 
 
@@ -57,44 +57,20 @@ def test_a_bad_rerun_argument_is_one_clear_error(tmp_path):
     assert "--rerun must be 'spawn'" in out.stderr and "Traceback" not in out.stderr
 
 
-@attrs.define
-class Overheats:
-    """Drives straight, then breaks down after a while: a module that fails mid-run."""
-
-    after: int = 40
-    acts: int = attrs.field(default=0, init=False)
-
-    def reset(self, rng):
-        self.acts = 0
-
-    def act(self, percept):
-        self.acts += 1
-        if self.acts > self.after:
-            raise RuntimeError("motor driver overheated")
-        return MotorCommand(60.0, 60.0)
-
-
-class OverheatsPlugin:
-    @hookimpl
-    def cambrain_register_behaviors(self, register):
-        register("overheats", Overheats)
-
-
 def test_a_failing_cli_run_keeps_its_recording(tmp_path, monkeypatch, capsys):
     """A module that raises stops the run with an error and exit 1; the steps so far stay
     in the recording. (The CLI's registry gets the test plugin; the rest is the real CLI.)"""
-    reg = Registry()  # a fresh one: the process-wide default must not keep the test plugin
-    reg.add(OverheatsPlugin(), "overheats")
+    reg = registry_with_breaks_down()
     monkeypatch.setattr(run_cmd, "default_registry", lambda: reg)
     monkeypatch.chdir(tmp_path)
     code = main(["run", str(SIMPLE), "--steps", "3000",
-                 "--set", "behaviors.going_straight.kind=overheats"])
+                 "--set", "behaviors.going_straight.kind=breaks_down"])
     out = capsys.readouterr().out.replace("\n", "")
     assert code == 1
     assert "behaviour 'going_straight' failed at step" in out and "overheated" in out
     rec = read_recording(tmp_path / "runs" / "simple-seed1.rrd")
     steps = rec["robot/battery"].steps
-    assert 40 < len(steps) < 3000 and steps.tolist() == list(range(len(steps)))
+    assert 5 <= len(steps) < 3000 and steps.tolist() == list(range(len(steps)))
 
 
 def _wait_for_port(port: int, proc: subprocess.Popen, timeout: float = 20.0) -> None:

@@ -9,10 +9,10 @@ import subprocess
 import sys
 
 from cambrain.cli import main, output
-from cambrain.core import MotorCommand, Registry, hookimpl
 from cambrain.core import run as core_run
 
 from .conftest import ARENAS
+from .plugin_fixtures import registry_with_breaks_down
 
 
 def sweep(*args, cwd):
@@ -57,54 +57,31 @@ def sweep_simple(*args, cwd):
                            *args], capture_output=True, text=True, cwd=cwd, timeout=300, env=env)
 
 
-class Stalls:
-    """A behaviour module that drives for ``after`` steps and then breaks down."""
-
-    def __init__(self, after: int = 5) -> None:
-        self.after, self.acts = after, 0
-
-    def reset(self, rng):
-        self.acts = 0
-
-    def act(self, percept):
-        self.acts += 1
-        if self.acts > self.after:
-            raise RuntimeError("stalled")
-        return MotorCommand(50.0, 50.0)
-
-
-class StallsPlugin:
-    @hookimpl
-    def cambrain_register_behaviors(self, register):
-        register("stalls", Stalls)
-
-
 def test_sweep_failed_runs_are_counted_warned_and_exit_1(tmp_path, monkeypatch, capsys):
     """In-process (the CLI with a test plugin added to the registry runs are built with)."""
-    reg = Registry()  # a fresh one: the process-wide default must not keep the test plugin
-    reg.add(StallsPlugin(), "stalls")
+    reg = registry_with_breaks_down()
     monkeypatch.setattr(core_run, "default_registry", lambda: reg)
     monkeypatch.setattr(output.console, "width", 200)
     monkeypatch.chdir(tmp_path)
     args = ["sweep", str(ARENAS / "simple-programmed.toml"), "--seeds", "0:2", "--steps", "20",
-            "--set", "behaviors.going_straight.kind=go_straight,stalls", "--out", "r.csv"]
+            "--set", "behaviors.going_straight.kind=go_straight,breaks_down", "--out", "r.csv"]
     assert main(args) == 1
     out, err = capsys.readouterr()
     warnings = [line for line in err.splitlines() if line.strip()]
     assert len(warnings) == 1, err
     assert warnings[0].startswith("warning: 2 of 4 runs failed")
-    assert "seed 0, behaviors.going_straight.kind=stalls" in warnings[0]
-    assert "behaviour 'going_straight' failed at step" in warnings[0] and "stalled" in err
+    assert "seed 0, behaviors.going_straight.kind=breaks_down" in warnings[0]
+    assert "behaviour 'going_straight' failed at step" in warnings[0] and "overheated" in err
     header = next(line for line in out.splitlines() if "runs" in line)
     assert "errors" in header.split("┃")[3]
     rows = {line.split("│")[1].strip(): [c.strip() for c in line.split("│")[2:-1]]
             for line in out.splitlines() if line.startswith("│")}
     assert rows["go_straight"][:4] == ["2", "0", "100%", "20"]
-    assert rows["stalls"] == ["2", "2", "0%", "-", "-", "-"]  # no means of cut-short runs
+    assert rows["breaks_down"] == ["2", "2", "0%", "-", "-", "-"]  # no means of cut-short runs
     csv_rows = list(csv.DictReader((tmp_path / "r.csv").open()))
     assert [r["stop_reason"] for r in csv_rows] == ["max_steps"] * 2 + ["error"] * 2
 
-    assert main([*args[:-3], "behaviors.going_straight.kind=stalls", "--json"]) == 1
+    assert main([*args[:-3], "behaviors.going_straight.kind=breaks_down", "--json"]) == 1
     out, err = capsys.readouterr()
     assert err.count("warning:") == 1
     [summary] = json.loads(out)["summary"]
