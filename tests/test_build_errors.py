@@ -48,6 +48,22 @@ def test_later_overrides_add_parameters_to_the_new_kind():
     assert e.key == "arbiter" and "unknown parameter 'foo'" in str(e)
 
 
+def test_a_parameter_set_before_the_kind_change_is_kept():
+    scenario = load_scenario(PROGRAMMED, ["arbiter.resolution=3", "arbiter.kind=vote"])
+    assert scenario.arbiter.params == {"resolution": 3}
+
+
+def test_parameters_the_new_kind_also_takes_are_kept():
+    scenario = load_scenario(SIMPLE, ["sensors.near_recharge.kind=fact_above"])
+    assert scenario.sensors["near_recharge"].params == {"fact": "distance_to_light",
+                                                         "value": 800}
+    build(scenario)
+    raw = apply_overrides(  # without a registry to ask, the file's parameters are dropped
+        {"sensors": {"s": {"kind": "fact_below", "fact": "x", "value": 1}}},
+        ["sensors.s.kind=fact_above"])
+    assert raw["sensors"]["s"] == {"kind": "fact_above"}
+
+
 def test_setting_the_same_kind_keeps_the_parameters():
     scenario = load_scenario(SIMPLE, ["arbiter.kind=masm"])
     assert scenario.arbiter.params["pi"] == 4.5
@@ -200,3 +216,25 @@ def test_the_limit_is_the_backends_own():
     assert e.key == "behaviors.avoiding_obstacle.speed" and "+-50.0 mm/s" in str(e)
     e = build_error(PROGRAMMED, ["backend.max_speed=50"])  # a default speed (60) too fast
     assert e.key == "behaviors.avoiding_obstacle.speed"
+
+
+@pytest.mark.parametrize("override, key, fragment", [
+    ("sensors.in_recharge_area.region=3", "sensors.in_recharge_area.region", "3 is not a string"),
+    ("sensors.near_recharge.value=abc", "sensors.near_recharge.value",
+     "'abc' is not a valid float"),
+    ("backend.dt=0.5", "backend.dt", "gets its dt from 'scenario.dt'"),
+    ("behaviors.avoiding_obstacle.max_speed=abc", "behaviors.avoiding_obstacle.max_speed",
+     "must be a number > 0, got 'abc'"),
+    ("behaviors.avoiding_obstacle.module=nope", "behaviors.avoiding_obstacle.module",
+     "module 'nope' is neither a shipped module"),
+])
+def test_more_messages_name_the_parameter(override, key, fragment):
+    e = build_error(SIMPLE, [override])
+    assert e.key == key and fragment in str(e), str(e)
+
+
+def test_the_braitenberg_turn_gain_is_a_parameter_and_gain_stays_masms():
+    scenario = load_scenario(PROGRAMMED, ["behaviors.avoiding_obstacle.turn_gain=2",
+                                          "behaviors.avoiding_obstacle.gain=0.5"])
+    avoid = next(b for b in build(scenario).behaviors if b.name == "avoiding_obstacle")
+    assert avoid.gain == 0.5 and avoid.module.inner.turn_gain == 2.0

@@ -8,7 +8,7 @@ import os
 import subprocess
 import sys
 
-from cambrain.cli import main, output
+from cambrain.cli import main, output, sweep_cmd
 from cambrain.core import run as core_run
 
 from .conftest import ARENAS
@@ -61,6 +61,7 @@ def test_sweep_failed_runs_are_counted_warned_and_exit_1(tmp_path, monkeypatch, 
     """In-process (the CLI with a test plugin added to the registry runs are built with)."""
     reg = registry_with_breaks_down()
     monkeypatch.setattr(core_run, "default_registry", lambda: reg)
+    monkeypatch.setattr(sweep_cmd, "default_registry", lambda: reg)
     monkeypatch.setattr(output.console, "width", 200)
     monkeypatch.chdir(tmp_path)
     args = ["sweep", str(ARENAS / "simple-programmed.toml"), "--seeds", "0:2", "--steps", "20",
@@ -133,3 +134,25 @@ def test_sweep_help_names_the_defaults(tmp_path):
     assert "scenario file" in out.stdout
     assert "default: results.csv; an existing file is overwritten" in out.stdout
     assert "elements of a TOML array" in out.stdout
+
+
+def test_a_bad_value_is_refused_before_any_run(tmp_path):
+    out = sweep("--seeds", "0:2", "--steps", "20000", "--out", "r.csv",
+                "--set", "behaviors.going_straight.kind=go_straight,go_stright", cwd=tmp_path)
+    assert out.returncode == 2 and "unknown behavior kind 'go_stright'" in out.stderr
+    assert not (tmp_path / "r.csv").exists()  # nothing ran (a 20,000-step run would)
+    out = sweep("--seeds", "0:1", "--set", "behaviors.going_straight.speed=60,500",
+                cwd=tmp_path)
+    assert out.returncode == 2 and "behaviors.going_straight.speed" in out.stderr
+
+
+def test_steps_apply_to_every_run_even_when_the_scenario_table_is_swept(tmp_path):
+    out = sweep("--seeds", "0:1", "--steps", "30", "--json",
+                "--set", 'scenario={name="a"},{name="b"}', cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert [(r["scenario"], r["steps"]) for r in data["runs"]] == [
+        ('{name = "a"}', 30), ('{name = "b"}', 30)]  # the swept value, not the result's name
+    out = sweep("--seeds", "0:1", "--steps", "30", "--set", "scenario.max_steps=10,20",
+                cwd=tmp_path)
+    assert out.returncode == 2 and "sweep scenario.max_steps without --steps" in out.stderr

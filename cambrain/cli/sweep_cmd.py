@@ -17,7 +17,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from cambrain.core import CambrainError, load_scenario, run_scenario
+from cambrain.core import CambrainError, build, default_registry, load_scenario, run_scenario
 from cambrain.core.executors import make_executor
 
 from .output import console, err_console, print_json
@@ -149,17 +149,21 @@ def run(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid)
     keys = [k for k, _ in grid]
-    base = [] if args.steps is None else [f"scenario.max_steps={args.steps}"]
+    if args.steps is not None and "scenario.max_steps" in keys:
+        raise CambrainError("--steps sets scenario.max_steps for every run: sweep "
+                            "scenario.max_steps without --steps")
+    last = [] if args.steps is None else [f"scenario.max_steps={args.steps}"]  # wins
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     combos = list(itertools.product(*[[(k, v) for v in vs] for k, vs in grid])) or [()]
+    registry = default_registry()
     jobs = []
     for combo in combos:
         params = {k: label for k, (label, _) in combo}
+        settings = [f"{k}={text}" for k, (_, text) in combo]
+        # bad input fails here, before any run: every combination is built once
+        build(load_scenario(args.scenario, [*settings, *last], registry=registry), registry)
         for seed in seeds:
-            overrides = [*base, *(f"{k}={text}" for k, (_, text) in combo),
-                         f"scenario.seed={seed}"]
-            load_scenario(args.scenario, overrides)  # bad input fails here, before any run
-            jobs.append((params, seed, overrides))
+            jobs.append((params, seed, [*settings, *last, f"scenario.seed={seed}"]))
     rows = []
     show = not args.json and sys.stderr.isatty()
     with make_executor(args.workers, args.dask) as ex, Progress(
@@ -169,7 +173,9 @@ def run(args: argparse.Namespace) -> int:
         futures = [ex.submit(one_run, args.scenario, o) for *_, o in jobs]
         for (params, seed, _), future in zip(jobs, futures, strict=True):
             result = future.result()
-            rows.append({**params, "seed": seed, **_flat(result)})
+            row = {**params, "seed": seed}  # a result field never hides a swept value
+            row.update((k, v) for k, v in _flat(result).items() if k not in row)
+            rows.append(row)
             progress.advance(bar)
     _write_csv(Path(args.out), rows)
     summary = _summarise(rows, keys)

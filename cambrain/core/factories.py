@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 import inspect
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Container, Iterable, Mapping, Sequence
 from typing import Any
 
 import attrs
@@ -39,6 +39,17 @@ def instantiate(factory: Any, params: dict[str, Any], key: str,
     try:
         obj = factory(**params)
     except TypeError as exc:
+        attribute = exc.args[1] if len(exc.args) > 1 else None
+        if isinstance(attribute, attrs.Attribute):  # attrs' instance_of: (message, field, ...)
+            name = getattr(attribute, "alias", None) or attribute.name.lstrip("_")
+            wanted = exc.args[2] if len(exc.args) > 2 else None
+            types = wanted if isinstance(wanted, tuple) else (wanted,)
+            if all(isinstance(t, type) for t in types):
+                message = (f"{show(params.get(name))} is not a "
+                           f"{' or '.join(_WANTED.get(t, t.__name__) for t in types)}")
+            else:
+                message = str(exc.args[0])
+            raise ScenarioError(message, key=_param_path(key, name, outer)) from None
         culprit = None
         if not _unknown_params(factory, params) and not _missing_params(factory, params):
             culprit = _failed_conversion(factory, params)  # float([1, 2]) is a TypeError
@@ -121,17 +132,24 @@ def _init_fields(factory: Any) -> dict[str, Any]:
             for f in attrs.fields(factory) if f.init}
 
 
+def _plain_converter(field: Any) -> Callable[[Any], Any] | None:
+    """A field's converter as a one-argument function (None if it has none, or it needs
+    the instance or the field: those cannot be tried on a value alone)."""
+    convert = getattr(field, "converter", None)
+    if isinstance(convert, attrs.Converter):
+        if convert.takes_self or convert.takes_field:
+            return None
+        convert = convert.converter
+    return convert if callable(convert) else None
+
+
 def _failed_conversion(factory: Any, params: Mapping[str, Any]) -> tuple[str, str] | None:
     """Which given parameter its attrs field's converter refuses, and a message saying so."""
     fields = _init_fields(factory)
     for name, value in params.items():
         field = fields.get(name)
-        convert = getattr(field, "converter", None)
-        if isinstance(convert, attrs.Converter):
-            if convert.takes_self or convert.takes_field:
-                continue
-            convert = convert.converter
-        if not callable(convert):
+        convert = _plain_converter(field)
+        if convert is None:
             continue
         try:
             convert(value)
@@ -159,10 +177,8 @@ def _failed_validator(factory: Any, params: Mapping[str, Any], exc: ValueError) 
         if field is None or field.validator is None:
             continue
         try:
-            convert = field.converter
-            if isinstance(convert, attrs.Converter):
-                convert = None if convert.takes_self or convert.takes_field else convert.converter
-            field.validator(None, field, convert(value) if callable(convert) else value)
+            convert = _plain_converter(field)
+            field.validator(None, field, value if convert is None else convert(value))
         except Exception as own:  # validators written for an instance
             if str(own) == str(exc):
                 found.append(name)
@@ -179,6 +195,21 @@ def _signature(factory: Any) -> inspect.Signature | None:
 def _keywords(sig: inspect.Signature) -> list[inspect.Parameter]:
     return [p for p in sig.parameters.values()
             if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+
+
+class _Everything:
+    def __contains__(self, name: object) -> bool:
+        return True
+
+
+def accepted_parameters(factory: Any) -> Container[str] | None:
+    """The parameter names a factory takes; everything for ``**kwargs``; None if unknown."""
+    sig = _signature(factory)
+    if sig is None:
+        return None
+    if any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
+        return _Everything()
+    return {p.name for p in _keywords(sig)}
 
 
 def _accepted(factory: Any) -> list[str]:

@@ -232,6 +232,10 @@ def _build(scenario: Scenario, registry: Registry, max_steps: int | None) -> Run
                            outer=BACKEND_INPUTS if extra else None,
                            format_keys=non_parameter_keys(spec.key)[1:])
 
+    for name, where in BACKEND_INPUTS.items():  # the core passes these; a copy would be lost
+        if name in scenario.backend.params:
+            raise ScenarioError(f"the backend gets its {name} from '{where}'; set it there",
+                                key=f"{scenario.backend.key}.{name}")
     backend = make("backends", scenario.backend,
                    {"arena": scenario.arena, "robot": scenario.robot, "dt": scenario.dt})
     max_speed = _max_speed(backend)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Container, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -83,7 +83,7 @@ class Scenario:
 
     def with_overrides(self, overrides: Iterable[str] | Mapping[str, Any]) -> Scenario:
         """A new scenario with ``key.path=value`` overrides applied to this one's data."""
-        raw = apply_overrides(self.raw, overrides)
+        raw = apply_overrides(self.raw, overrides, _registry_accepts(None))
         return parse_scenario(raw, path=self.path)
 
 
@@ -100,13 +100,34 @@ def load_scenario(path: str | Path, overrides: Iterable[str] | Mapping[str, Any]
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"TOML syntax error: {exc}", file=str(path)) from None
     try:
-        raw = apply_overrides(raw, overrides or ())
+        raw = apply_overrides(raw, overrides or (), _registry_accepts(registry))
         scenario = parse_scenario(raw, path=path)
         if registry is not None:
             check_kinds(scenario, registry)
     except ScenarioError as exc:
         raise exc.located(file=str(path)) from None
     return scenario
+
+
+#: the registry category of each kind-carrying table of a scenario
+CATEGORIES = {"backend": "backends", "arbiter": "arbiters", "behaviors": "behaviors",
+              "sensors": "sensors", "goals": "goals"}
+
+
+def _registry_accepts(registry: Any) -> Callable[[str, Any], Container[str] | None]:
+    """``accepts`` for :func:`apply_overrides` from a plugin registry (the default one if
+    None): the parameters a kind's factory takes, everything for ``**kwargs``."""
+    from .factories import accepted_parameters
+    from .registry import default_registry
+
+    def accepts(table: str, kind: Any) -> Container[str] | None:
+        reg = registry if registry is not None else default_registry()
+        category = CATEGORIES.get(table.split(".")[0])
+        if category is None or not isinstance(kind, str) or kind not in reg.known(category):
+            return None
+        return accepted_parameters(reg.factory(category, kind))
+
+    return accepts
 
 
 def parse_override(item: str) -> tuple[str, Any]:
@@ -127,20 +148,25 @@ def parse_override(item: str) -> tuple[str, Any]:
     return key, value
 
 
-def apply_overrides(raw: dict[str, Any], overrides: Iterable[str] | Mapping[str, Any]) -> dict:
+def apply_overrides(raw: dict[str, Any], overrides: Iterable[str] | Mapping[str, Any],
+                    accepts: Callable[[str, Any], Container[str] | None] | None = None) -> dict:
     """A copy of ``raw`` with ``key.path=value`` overrides applied in order.
 
     Changing a component's kind starts its table afresh: when an override sets ``X.kind``
-    to another kind than the table has, the table's parameters for the old kind are
-    dropped (``arbiter.kind=priority`` on a ``masm`` arbiter forgets ``pi``, ``theta``...).
-    Keys of the scenario format stay: a behaviour keeps ``preconditions``, ``add``,
-    ``delete``, ``priority`` and ``gain``, a goal keeps ``protected``. Overrides later in
-    the same list may add parameters again: ``["arbiter.kind=vote", "arbiter.width=3"]``
-    keeps ``width``. Setting a kind to the one the table already has changes nothing.
+    to another kind than the table has, the parameters the file gave the old kind are
+    dropped unless the new kind takes them too (``arbiter.kind=priority`` on a ``masm``
+    arbiter forgets ``pi``, ``theta``...; ``fact_below`` -> ``fact_above`` keeps ``fact``
+    and ``value``). ``accepts(table_key, kind)`` says which parameters a kind takes (None:
+    not known, so drop them all); :func:`load_scenario` asks the plugin registry. Kept
+    always: the keys of the scenario format (a behaviour's ``preconditions``, ``add``,
+    ``delete``, ``priority``, ``gain``; a goal's ``protected``) and whatever an override
+    set, before or after the kind. Setting a kind to the one the table has changes nothing.
     """
     raw = copy.deepcopy(raw)
     items = overrides.items() if isinstance(overrides, Mapping) else map(parse_override,
                                                                           overrides)
+    items = list(items)
+    overridden = {key for key, _ in items}
     for key, value in items:
         parts = key.split(".")
         node = raw
@@ -151,9 +177,12 @@ def apply_overrides(raw: dict[str, Any], overrides: Iterable[str] | Mapping[str,
                 raise ScenarioError(f"cannot set '{key}': '{where}' is not a table", key=key)
             node = child
         if parts[-1] == "kind" and "kind" in node and node["kind"] != value:
-            keep = non_parameter_keys(".".join(parts[:-1]))
+            table = ".".join(parts[:-1])
+            taken = accepts(table, value) if accepts is not None else None
+            keep = set(non_parameter_keys(table))
             for name in [k for k in node if k not in keep]:
-                del node[name]
+                if f"{table}.{name}" not in overridden and (taken is None or name not in taken):
+                    del node[name]
         node[parts[-1]] = value
     return raw
 

@@ -26,7 +26,7 @@ def resolve_module(module: str, base_dir: Path) -> ModuleFile:
     path = path if path.is_absolute() else Path(base_dir) / path
     if path.is_file():
         return load_module(path)
-    raise ValueError(f"CoDi module '{module}' is neither a shipped module (shipped: "
+    raise ValueError(f"module '{module}' is neither a shipped module (shipped: "
                      f"{', '.join(shipped_names()) or 'none yet'}) nor a file: tried {path}")
 
 
@@ -36,8 +36,9 @@ class CoDiModule:
     def __init__(self, module: str, max_speed: float = 80.0) -> None:
         if not isinstance(module, str) or not module:
             raise ValueError("'module' must be a shipped module name or a module file path")
-        if not max_speed > 0:
-            raise ValueError(f"max_speed must be > 0, got {max_speed}")
+        if isinstance(max_speed, bool) or not isinstance(max_speed, int | float) \
+                or not max_speed > 0:
+            raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
         self.module = module
         self.max_speed = float(max_speed)
         self.file: ModuleFile | None = None

@@ -26,7 +26,7 @@ class AvoidObstacle:
     an obstacle dead ahead turns the robot right so it never stalls in symmetry."""
 
     speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
-    gain: float = attrs.field(default=1.2, converter=float)
+    turn_gain: float = attrs.field(default=1.2, converter=float)  # ``gain`` is MASM's key
 
     def bind(self, context: BuildContext) -> None:
         check_speeds(self, context, "speed")
@@ -41,8 +41,8 @@ class AvoidObstacle:
         if abs(turn) < 0.2 and front > 0.3:
             turn = 1.0
         forward = self.speed * (1.0 - front)
-        left = np.clip(forward + self.speed * self.gain * turn, -self.speed, self.speed)
-        right = np.clip(forward - self.speed * self.gain * turn, -self.speed, self.speed)
+        left = np.clip(forward + self.speed * self.turn_gain * turn, -self.speed, self.speed)
+        right = np.clip(forward - self.speed * self.turn_gain * turn, -self.speed, self.speed)
         return MotorCommand(float(left), float(right))
 
 

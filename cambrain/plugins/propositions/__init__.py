@@ -5,15 +5,15 @@ from __future__ import annotations
 from cambrain.core import hookimpl
 
 from .goals import BatteryBelowGoal, BatteryDeficit, Constant
-from .sensors import BatteryBelow, InRegion, Threshold, fact_above, fact_below
+from .sensors import BatteryBelow, FactAbove, FactBelow, InRegion, Threshold
 
 
 @hookimpl
 def cambrain_register_sensors(register):
     register("in_region", InRegion)
     register("threshold", Threshold)
-    register("fact_below", fact_below)
-    register("fact_above", fact_above)
+    register("fact_below", FactBelow)
+    register("fact_above", FactAbove)
     register("battery_below", BatteryBelow)
 
 

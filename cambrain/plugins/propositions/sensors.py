@@ -93,12 +93,18 @@ class FactCompare:
         return 1.0 if hit else 0.0
 
 
-def fact_below(fact: str, value: float) -> FactCompare:
-    return FactCompare(fact=fact, value=value, below=True)
+@attrs.frozen
+class FactBelow(FactCompare):
+    """``fact < value``."""
+
+    below: bool = attrs.field(default=True, init=False)
 
 
-def fact_above(fact: str, value: float) -> FactCompare:
-    return FactCompare(fact=fact, value=value, below=False)
+@attrs.frozen
+class FactAbove(FactCompare):
+    """``fact > value``."""
+
+    below: bool = attrs.field(default=False, init=False)
 
 
 @attrs.frozen
