@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from cambrain.plugins.codi import GatherNetwork, IOMapping, Network, grow, random_chromosomes
-from cambrain.plugins.codi.gather import GATHER_EXTRA_CELLS, network
+from cambrain.plugins.codi.gather import network
 from cambrain.plugins.codi.reference import ReferenceNetwork, grow_reference
 
 CAM8 = 2e8
@@ -56,7 +56,7 @@ def bench_case(space: tuple[int, ...], population: int, steps: int, repeat: int,
          "cell_updates_per_s": population * cells * g_steps / t_grow, "seconds": t_grow},
     ]
     engines = [("bit-packed", Network)]
-    if (population - 1) * cells <= GATHER_EXTRA_CELLS:
+    if isinstance(network(grown), GatherNetwork):  # time gather where it would be chosen
         engines.append(("gather", GatherNetwork))
     for impl, engine in engines:
         net = engine(grown)

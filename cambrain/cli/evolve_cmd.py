@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 import shlex
 import sys
 from pathlib import Path
@@ -12,8 +11,8 @@ from typing import Any
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from cambrain.core import CambrainError, PluginError, ScenarioError, default_registry
-from cambrain.core.factories import instantiate
+from cambrain.core import CambrainError, ScenarioError, default_registry
+from cambrain.core.factories import accepted_parameters, instantiate
 from cambrain.core.scenario import parse_override
 
 from .output import check_plot_path, console, err_console, print_json
@@ -46,11 +45,7 @@ GA_FLAGS = {"population": "population", "generations": "generations", "seed": "s
 
 
 def make_task(name: str, params: dict[str, Any]) -> Any:
-    registry = default_registry()
-    try:
-        factory = registry.factory("tasks", name)
-    except PluginError as exc:
-        raise CambrainError(str(exc)) from None
+    factory = default_registry().factory("tasks", name)  # a PluginError names the known ones
     try:
         return instantiate(factory, params, name)
     except ScenarioError as exc:  # name the flag, not a scenario key: there is no scenario
@@ -90,7 +85,7 @@ def _start(args: argparse.Namespace) -> tuple[Any, Any]:
                                 f"{getattr(saved, field)}, not {value}")
     if meta["task"] != args.task:
         raise CambrainError(f"--resume {args.resume}: the checkpoint is for task {meta['task']}")
-    accepted = inspect.signature(default_registry().factory("tasks", args.task)).parameters
+    accepted = accepted_parameters(default_registry().factory("tasks", args.task)) or ()
     saved_params = {k: v for k, v in meta["task_params"].items() if k in accepted}
     return make_task(args.task, {**saved_params, **params}), saved
 

@@ -17,7 +17,14 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from cambrain.core import CambrainError, build, default_registry, load_scenario, run_scenario
+from cambrain.core import (
+    CambrainError,
+    Scenario,
+    build,
+    default_registry,
+    load_scenario,
+    run_scenario,
+)
 from cambrain.core.executors import make_executor
 
 from .output import console, err_console, print_json
@@ -140,9 +147,9 @@ def _toml_string(s: str) -> str:
     return '"' + "".join(out) + '"'
 
 
-def one_run(path: str, overrides: list[str]) -> dict[str, Any]:
+def one_run(scenario: Scenario) -> dict[str, Any]:
     """A single run, in whatever process the executor picked (no rerun logging)."""
-    return run_scenario(load_scenario(path, overrides)).to_dict()
+    return run_scenario(scenario).to_dict()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -161,16 +168,17 @@ def run(args: argparse.Namespace) -> int:
         params = {k: label for k, (label, _) in combo}
         settings = [f"{k}={text}" for k, (_, text) in combo]
         # bad input fails here, before any run: every combination is built once
-        build(load_scenario(args.scenario, [*settings, *last], registry=registry), registry)
+        scenario = load_scenario(args.scenario, [*settings, *last], registry=registry)
+        build(scenario, registry)
         for seed in seeds:
-            jobs.append((params, seed, [*settings, *last, f"scenario.seed={seed}"]))
+            jobs.append((params, seed, scenario.with_overrides({"scenario.seed": seed})))
     rows = []
     show = not args.json and sys.stderr.isatty()
     with make_executor(args.workers, args.dask) as ex, Progress(
             TextColumn("[bold]sweep[/bold]"), BarColumn(), MofNCompleteColumn(),
             TimeElapsedColumn(), console=err_console, disable=not show) as progress:
         bar = progress.add_task("runs", total=len(jobs))
-        futures = [ex.submit(one_run, args.scenario, o) for *_, o in jobs]
+        futures = [ex.submit(one_run, scenario) for *_, scenario in jobs]
         for (params, seed, _), future in zip(jobs, futures, strict=True):
             result = future.result()
             row = {**params, "seed": seed}  # a result field never hides a swept value

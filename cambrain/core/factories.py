@@ -238,9 +238,8 @@ def explain_type_error(factory: Any, params: dict[str, Any], exc: TypeError,
 
     ``hidden`` parameters (supplied by the core, not by the table) are not listed.
     """
-    try:
-        sig = inspect.signature(factory)
-    except (TypeError, ValueError):
+    sig = _signature(factory)
+    if sig is None:
         return f"bad parameters {sorted(params)}: {exc}"
     hidden = set(hidden)
     accepted = [p for p in sig.parameters if not p.startswith("_") and p not in hidden]

@@ -39,6 +39,14 @@ class BuildContext:
     max_speed: float = math.inf
     facts: tuple[str, ...] | None = None
 
+    def check_speeds(self, component: object, *names: str) -> None:
+        """Refuse, when the scenario is built, a speed parameter the robot cannot drive."""
+        for name in names:
+            value = getattr(component, name)
+            if abs(value) > self.max_speed:
+                raise ValueError(f"{name} {value} mm/s is beyond the robot's "
+                                 f"+-{self.max_speed} mm/s (the backend's max_speed)")
+
 
 @runtime_checkable
 class Sensor(Protocol):

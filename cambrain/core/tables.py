@@ -13,8 +13,6 @@ from typing import Any
 from .errors import ScenarioError
 
 _MISSING = object()
-_TYPE_NAMES = {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-               list: "a list", dict: "a table"}
 
 
 _SHOWN = 60  # characters of a value shown in a message

@@ -20,8 +20,8 @@ from cambrain.plugins.khepera import KheperaBatch, Noise, random_free_poses
 
 from .chromosome import random_chromosomes
 from .controller import Controller
-from .growth import grow
 from .module_file import ModuleFile, load_shipped
+from .tasks import floreano_mondada
 
 #: readings (ir [N, 8], light [N, 8], battery placeholder) -> wheel speeds [N, 2]
 Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -40,12 +40,9 @@ class Assessment:
 
 
 def codi_policy(module: ModuleFile, n: int, max_speed: float = 80.0) -> Policy:
-    grown = grow(module.chromosome, module.io, torus=module.torus)
-    ctl = Controller(grown.take(np.zeros(n, dtype=np.intp)), threshold=module.threshold,
-                     max_speed=max_speed)
+    ctl = Controller.for_module(module, copies=n, max_speed=max_speed)
     ctl.reset(np.random.default_rng(0))
-    reading = module.io.reading
-    return lambda ir, light: ctl.act(ir if reading == "ir" else light)
+    return lambda ir, light: ctl.act(ctl.io.pick(ir, light))
 
 
 def module_policy(make: Callable[[], object], n: int) -> Policy:
@@ -87,11 +84,8 @@ def assess(name: str, policy: Policy, arena: Arena, poses: np.ndarray, steps: in
         onsets += int((obs.collided & ~was).sum())
         was = obs.collided
         reached |= obs.distance_to_light < reach_radius
-        w = obs.wheel_speeds / max_speed
-        v = np.clip(w.mean(axis=1), 0, 1)
-        speed += float(v.mean()) * max_speed
-        fitness += float((v * (1 - np.sqrt(np.abs(w[:, 0] - w[:, 1]) / 2))
-                          * (1 - obs.ir.max(axis=1) / 1023)).mean())
+        speed += float(np.clip(obs.wheel_speeds.mean(axis=1), 0, max_speed).mean())
+        fitness += float(floreano_mondada(obs.wheel_speeds, obs.ir, max_speed).mean())
     return Assessment(name, n, steps, contact / (n * steps), 1000 * onsets / (n * steps),
                       speed / steps, float(reached.mean()), fitness / steps)
 

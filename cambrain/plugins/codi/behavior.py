@@ -13,7 +13,6 @@ import numpy as np
 from cambrain.core import BuildContext, MotorCommand, Percept
 
 from .controller import Controller
-from .growth import Grown, grow
 from .image import cell_type_image
 from .module_file import ModuleFile, load_module, load_shipped, shipped_names
 
@@ -41,22 +40,15 @@ class CoDiModule:
             raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
         self.module = module
         self.max_speed = float(max_speed)
-        self.file: ModuleFile | None = None
-        self.grown: Grown | None = None
         self._controller: Controller | None = None
 
     def bind(self, context: BuildContext) -> None:
-        limit = getattr(context, "max_speed", float("inf"))
-        if self.max_speed > limit:
-            raise ValueError(f"max_speed must be at most the robot's {limit:g} mm/s, "
-                             f"got {self.max_speed:g}")
+        context.check_speeds(self, "max_speed")
         self._load(Path(context.base_dir))
 
     def _load(self, base_dir: Path) -> None:
-        self.file = resolve_module(self.module, base_dir)
-        self.grown = grow(self.file.chromosome, self.file.io, torus=self.file.torus)
-        self._controller = Controller(self.grown, threshold=self.file.threshold,
-                                      max_speed=self.max_speed)
+        self._controller = Controller.for_module(resolve_module(self.module, base_dir),
+                                                 max_speed=self.max_speed)
 
     @property
     def controller(self) -> Controller:
@@ -70,13 +62,10 @@ class CoDiModule:
 
     def act(self, percept: Percept) -> MotorCommand:
         ctl = self.controller
-        readings = percept.ir if ctl.io.reading == "ir" else percept.light
-        left, right = ctl.act(np.asarray(readings)[None, :])[0]
+        left, right = ctl.act(np.asarray(ctl.io.pick(percept.ir, percept.light))[None, :])[0]
         return MotorCommand(float(left), float(right))
 
     def cell_type_image(self) -> np.ndarray:
         """RGB picture of the grown CA-space (the rerun plugin logs it as
         ``modules/<behavior>/cells``)."""
-        self.controller  # noqa: B018 - make sure the module is grown
-        assert self.grown is not None
-        return cell_type_image(self.grown)
+        return cell_type_image(self.controller.network.grown)

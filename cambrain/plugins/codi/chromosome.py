@@ -35,10 +35,9 @@ class Chromosome:
                                          validator=_check_fields)
 
     def __attrs_post_init__(self) -> None:
-        n_directions(self.seed.ndim - 1)  # 2-D or 3-D
-        full = (1 << n_directions(self.ndim)) - 1
-        if (self.mask & ~np.uint8(full)).any():
-            raise ValueError(f"mask has bits beyond the {n_directions(self.ndim)} faces")
+        faces = n_directions(self.ndim)  # and a space is 2-D or 3-D
+        if (self.mask & ~np.uint8((1 << faces) - 1)).any():
+            raise ValueError(f"mask has bits beyond the {faces} faces")
 
     @property
     def population(self) -> int:

@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from .gather import network
-from .growth import Grown
+from .growth import Grown, grow
 from .io_mapping import IOMapping, spike_trains
+from .module_file import ModuleFile
 
 
 class Controller:
@@ -25,6 +26,15 @@ class Controller:
         self.population = grown.population
         self.last_counts = np.zeros((self.population, self.network.n_outputs), np.int64)
         self.reset()
+
+    @classmethod
+    def for_module(cls, module: ModuleFile, copies: int = 1,
+                   max_speed: float = 80.0) -> Controller:
+        """A module file grown once and driving ``copies`` robots."""
+        grown = grow(module.chromosome, module.io, torus=module.torus)
+        if copies != 1:
+            grown = grown.take(np.zeros(copies, dtype=np.intp))
+        return cls(grown, threshold=module.threshold, max_speed=max_speed)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Clear signals, accumulators and rate-coding phases; ``rng`` drives Bernoulli coding."""

@@ -20,7 +20,15 @@ import numpy as np
 
 from .directions import Neighbours, n_directions
 from .growth import INPUT, NEURON, Grown
-from .signalling import ACC_FLOOR, MAX_THRESHOLD, Network, check_state_shapes, listens
+from .signalling import (
+    ACC_FLOOR,
+    Network,
+    check_state_shapes,
+    check_threshold,
+    checked_accumulators,
+    checked_spikes,
+    listens,
+)
 
 #: what a child dendrite's code adds to its neuron's accumulator: silent 0, excitatory +1,
 #: inhibitory -1, both channels +1 - 1 = 0 (as the packed network's add, then subtract)
@@ -50,10 +58,8 @@ class GatherNetwork:
     """A grown population compiled for signalling by gathers; the API of ``Network``."""
 
     def __init__(self, grown: Grown, threshold: int = 2) -> None:
-        if not 1 <= int(threshold) <= MAX_THRESHOLD:
-            raise ValueError(f"threshold must be in 1..{MAX_THRESHOLD}, got {threshold}")
+        self.threshold = check_threshold(threshold)
         self.grown = grown
-        self.threshold = int(threshold)
         self.population = P = grown.population
         self.D = D = n_directions(grown.ndim)
         self._n = N = math.prod(grown.space)
@@ -93,12 +99,8 @@ class GatherNetwork:
         """``n`` synchronous steps; ``inputs`` ``bool [n, P, n_in]`` or None (silent);
         returns ``bool [n, P, n_out]``, which output neurons fired at each step."""
         if inputs is not None:
-            if self.n_inputs == 0:
-                raise ValueError("this network has no input cells (grown without an IOMapping)")
-            spikes = np.asarray(inputs, dtype=bool)
-            if spikes.shape != (n, self.population, self.n_inputs):
-                raise ValueError(f"inputs must have shape {(n, self.population, self.n_inputs)},"
-                                 f" got {spikes.shape}")
+            spikes = checked_spikes(inputs, n, self.population, self.n_inputs,
+                                    self.grown.io is not None)
             codes = spikes * self._in_code  # [n, P, n_in] uint8
         out = np.zeros((n, self.population, self.n_outputs), bool)
         for k in range(n):
@@ -155,7 +157,4 @@ class GatherNetwork:
             i = np.asarray(inhibitory, bool).reshape(P, -1)
             self._code[:, :-1] = (self._code[:, :-1] & ~INH) | (i * INH)
         if accumulators is not None:
-            acc = np.asarray(accumulators, dtype=np.int64)
-            if acc.min() < ACC_FLOOR or acc.max() >= MAX_THRESHOLD:
-                raise ValueError(f"accumulators must be in [{ACC_FLOOR}, {MAX_THRESHOLD - 1}]")
-            self._acc = acc.reshape(P, -1).astype(np.int8)
+            self._acc = checked_accumulators(accumulators).reshape(P, -1).astype(np.int8)

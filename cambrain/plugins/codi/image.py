@@ -32,7 +32,7 @@ def cell_type_image(grown: Grown, index: int = 0, z: int | None = None) -> np.nd
     """``uint8 [Y, X, 3]`` RGB picture of individual ``index`` (no matplotlib needed)."""
     types = grown.cell_type[index].astype(np.intp)
     if grown.io is not None:
-        types[tuple(np.array(a) for a in zip(*grown.io.outputs, strict=True))] = OUTPUT
+        types[grown.io.index(grown.io.outputs)] = OUTPUT
     if types.ndim == 3:
         types = _BY_SALIENCE[_SALIENCE[types].max(axis=2)] if z is None else types[:, :, z]
     return COLOURS[types.T[::-1]]

@@ -86,6 +86,10 @@ class IOMapping:
         """Fancy index (one int array per space axis) for ``array[:, *index]``."""
         return tuple(np.array(axis, dtype=np.intp) for axis in zip(*cells, strict=True))
 
+    def pick(self, ir: np.ndarray, light: np.ndarray) -> np.ndarray:
+        """The readings this mapping's inputs take, out of both sensor rings."""
+        return ir if self.reading == "ir" else light
+
     def stimulus(self, readings: np.ndarray) -> np.ndarray:
         """Readings ``[..., n_inputs]`` -> stimulus in [0, 1] (1 = close obstacle / bright)."""
         r = np.asarray(readings, dtype=np.float64)

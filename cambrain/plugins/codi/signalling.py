@@ -50,6 +50,31 @@ def listens(grown: Grown) -> tuple[np.ndarray, np.ndarray]:
     return cell, neuron
 
 
+def check_threshold(threshold: int) -> int:
+    if not 1 <= int(threshold) <= MAX_THRESHOLD:
+        raise ValueError(f"threshold must be in 1..{MAX_THRESHOLD}, got {threshold}")
+    return int(threshold)
+
+
+def checked_spikes(inputs: np.ndarray, n: int, population: int, n_inputs: int,
+                   has_io: bool) -> np.ndarray:
+    """``inputs`` of ``step(n, inputs)`` as ``bool [n, P, n_inputs]``, or a clear error."""
+    if not has_io:
+        raise ValueError("this network has no input cells (grown without an IOMapping)")
+    spikes = np.asarray(inputs, dtype=bool)
+    if spikes.shape != (n, population, n_inputs):
+        raise ValueError(f"inputs must have shape {(n, population, n_inputs)},"
+                         f" got {spikes.shape}")
+    return spikes
+
+
+def checked_accumulators(accumulators: np.ndarray) -> np.ndarray:
+    acc = np.asarray(accumulators, dtype=np.int64)
+    if acc.min() < ACC_FLOOR or acc.max() >= MAX_THRESHOLD:
+        raise ValueError(f"accumulators must be in [{ACC_FLOOR}, {MAX_THRESHOLD - 1}]")
+    return acc
+
+
 def check_state_shapes(shape: tuple[int, ...], *arrays: np.ndarray | None) -> None:
     """``set_state`` takes whole ``[P, *space]`` arrays: anything else would scramble cells."""
     for name, a in zip(("excitatory", "inhibitory", "accumulators"), arrays, strict=True):
@@ -66,10 +91,8 @@ class Network:
     """
 
     def __init__(self, grown: Grown, threshold: int = 2) -> None:
-        if not 1 <= int(threshold) <= MAX_THRESHOLD:
-            raise ValueError(f"threshold must be in 1..{MAX_THRESHOLD}, got {threshold}")
+        self.threshold = check_threshold(threshold)
         self.grown = grown
-        self.threshold = int(threshold)
         self.population = grown.population
         self.words = n_words(grown.population)
         self.D = n_directions(grown.ndim)
@@ -113,12 +136,8 @@ class Network:
     def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:
         packed = None
         if inputs is not None:
-            if self._in_idx is None:
-                raise ValueError("this network has no input cells (grown without an IOMapping)")
-            spikes = np.asarray(inputs, dtype=bool)
-            if spikes.shape != (n, self.population, self.n_inputs):
-                raise ValueError(f"inputs must have shape {(n, self.population, self.n_inputs)},"
-                                 f" got {spikes.shape}")
+            spikes = checked_spikes(inputs, n, self.population, self.n_inputs,
+                                    self._in_idx is not None)
             packed = pack(np.moveaxis(spikes, 1, 0))  # [W, n, n_in]
         out = np.zeros((n, self.words, self.n_outputs), np.uint64)
         for k in range(n):
@@ -232,8 +251,6 @@ class Network:
         if inhibitory is not None:
             self._I = pack(inhibitory)
         if accumulators is not None:
-            acc = np.asarray(accumulators, dtype=np.int64)
-            if acc.min() < ACC_FLOOR or acc.max() >= MAX_THRESHOLD:
-                raise ValueError(f"accumulators must be in [{ACC_FLOOR}, {MAX_THRESHOLD - 1}]")
+            acc = checked_accumulators(accumulators)
             two = acc & ((1 << ACC_BITS) - 1)
             self._acc = np.stack([pack((two >> k) & 1) for k in range(ACC_BITS)])

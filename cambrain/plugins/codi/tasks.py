@@ -69,6 +69,15 @@ def _fraction(instance: Any, attribute: attrs.Attribute, value: float) -> None:
         raise ValueError(f"{attribute.name} must be in [0, 1], got {value}")
 
 
+def floreano_mondada(wheel_speeds: np.ndarray, ir: np.ndarray, max_speed: float) -> np.ndarray:
+    """Per robot ``V (1 - sqrt(dv)) (1 - i)``: forward speed, straightness and clearance,
+    each normalised to [0, 1] (see :class:`AvoidObstacle`)."""
+    w = wheel_speeds / max_speed
+    v = np.clip(w.mean(axis=1), 0.0, 1.0)
+    dv = np.clip(np.abs(w[:, 0] - w[:, 1]) / 2.0, 0.0, 1.0)
+    return v * (1.0 - np.sqrt(dv)) * (1.0 - ir.max(axis=1) / 1023.0)
+
+
 @attrs.frozen
 class CoDiTask:
     """Shared machinery: genome <-> chromosome, batched episodes, module files."""
@@ -128,7 +137,7 @@ class CoDiTask:
         obs = batch.reset(np.tile(starts, (n, 1)), seeds)
         score = np.zeros(n * k)
         for _ in range(self.steps):
-            speeds = ctl.act(obs.ir if self.reading == "ir" else obs.light)
+            speeds = ctl.act(ctl.io.pick(obs.ir, obs.light))
             obs = batch.step(speeds)
             score += self.step_fitness(obs, arena)
         return (score / self.steps).reshape(n, k).mean(axis=1)
@@ -147,12 +156,9 @@ class CoDiTask:
 
     def io(self) -> IOMapping:
         # "brake" coding: a silent network cruises forward, spikes slow or reverse a wheel
-        io = IOMapping.default(self.space, reading=self.reading,
-                               steps_per_action=self.steps_per_action,
-                               input_rate=self.input_rate, silent=1.0, busy=self.busy_speed)
-        if getattr(self, "crossed", False):
-            io = attrs.evolve(io, outputs=io.outputs[::-1])
-        return io
+        return IOMapping.default(self.space, reading=self.reading,
+                                 steps_per_action=self.steps_per_action,
+                                 input_rate=self.input_rate, silent=1.0, busy=self.busy_speed)
 
     def module_file(self, genome: np.ndarray, made: dict[str, Any]) -> ModuleFile:
         chrom = Chromosome.from_segments(np.asarray(genome)[None, :], self.space)
@@ -186,14 +192,14 @@ class AvoidObstacle(CoDiTask):
                                            validator=_at_least(0.0))
 
     name = "avoid_obstacle"
-    reading = "ir"
+
+    def io(self) -> IOMapping:
+        io = super().io()
+        return attrs.evolve(io, outputs=io.outputs[::-1]) if self.crossed else io
 
     def step_fitness(self, obs: Any, arena: Arena) -> np.ndarray:
-        w = obs.wheel_speeds / self.max_speed
-        v = np.clip(w.mean(axis=1), 0.0, 1.0)
-        dv = np.clip(np.abs(w[:, 0] - w[:, 1]) / 2.0, 0.0, 1.0)
-        i = obs.ir.max(axis=1) / 1023.0
-        return v * (1.0 - np.sqrt(dv)) * (1.0 - i) - self.collision_penalty * obs.collided
+        return (floreano_mondada(obs.wheel_speeds, obs.ir, self.max_speed)
+                - self.collision_penalty * obs.collided)
 
 
 @attrs.frozen

@@ -28,7 +28,6 @@ SENSOR_POSES_DEG = np.array([
 # Each IR sensor casts 3 rays spread around its axis (Khepera Simulator 2.0 samples a cone).
 RAY_SPREAD_DEG = np.array([-15.0, 0.0, 15.0])
 RAYS_PER_SENSOR = len(RAY_SPREAD_DEG)
-N_RAYS = N_SENSORS * RAYS_PER_SENSOR
 
 
 def sensor_layout() -> tuple[np.ndarray, np.ndarray]:

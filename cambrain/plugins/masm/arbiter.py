@@ -47,6 +47,8 @@ class MasmArbiter:
             lists, pi=p.pi, theta=p.theta, phi=p.phi, gamma=p.gamma, delta=p.delta,
             decay=p.decay, seed=self._rng, names=(*sensor_names, *goal_names))
         self._names = tuple(b.name for b in behaviors)
+        # trace keys once, not an f-string per module per step
+        self._trace_keys = tuple(f"activation/{m}" for m in self.network.activations)
         self._previous = None
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -63,7 +65,7 @@ class MasmArbiter:
         inputs = net.encode(situation.propositions, situation.goals, situation.protected)
         cycle, cycles = net.run(inputs, self.max_cycles)
 
-        trace = {f"activation/{m}": v for m, v in cycle.activations.items()}
+        trace = dict(zip(self._trace_keys, cycle.activations.array.tolist(), strict=True))
         trace["threshold"] = cycle.threshold
         trace["cycles"] = float(cycles)
         chosen = cycle.index

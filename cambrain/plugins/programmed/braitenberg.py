@@ -11,7 +11,7 @@ import numpy as np
 
 from cambrain.core import BuildContext, MotorCommand, Percept
 
-from .simple import _speed, check_speeds
+from .simple import _speed
 
 # Weights of the six front IR sensors (left to right) on the turning tendency.
 _AVOID_WEIGHTS = np.array([0.5, 0.8, 1.0, -1.0, -0.8, -0.5, 0.0, 0.0])
@@ -29,7 +29,7 @@ class AvoidObstacle:
     turn_gain: float = attrs.field(default=1.2, converter=float)  # ``gain`` is MASM's key
 
     def bind(self, context: BuildContext) -> None:
-        check_speeds(self, context, "speed")
+        context.check_speeds(self, "speed")
 
     def reset(self, rng: np.random.Generator) -> None:
         pass
@@ -55,7 +55,7 @@ class FollowLight:
     dark: float = attrs.field(default=500.0, converter=float)
 
     def bind(self, context: BuildContext) -> None:
-        check_speeds(self, context, "speed")
+        context.check_speeds(self, "speed")
 
     def reset(self, rng: np.random.Generator) -> None:
         pass

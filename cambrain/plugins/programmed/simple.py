@@ -13,15 +13,6 @@ def _speed(instance, attribute, value):
         raise ValueError(f"{attribute.name} must be a speed in mm/s within +-1000, got {value}")
 
 
-def check_speeds(module: object, context: BuildContext, *names: str) -> None:
-    """Refuse, when the scenario is built, a speed the robot cannot drive."""
-    limit = context.max_speed
-    for name in names:
-        value = getattr(module, name)
-        if abs(value) > limit:
-            raise ValueError(f"{name} {value} mm/s is beyond the robot's +-{limit} mm/s "
-                             f"(the backend's max_speed)")
-
 
 @attrs.define
 class Recharge:
@@ -45,7 +36,7 @@ class Recharge:
             raise ValueError(f"resume must be in [0, until = {self.until}], got {self.resume}")
 
     def bind(self, context: BuildContext) -> None:
-        check_speeds(self, context, "leave_speed")
+        context.check_speeds(self, "leave_speed")
 
     def reset(self, rng: np.random.Generator) -> None:
         self._charging = True
@@ -68,7 +59,7 @@ class GoStraight:
     speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
 
     def bind(self, context: BuildContext) -> None:
-        check_speeds(self, context, "speed")
+        context.check_speeds(self, "speed")
 
     def reset(self, rng: np.random.Generator) -> None:
         pass

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import attrs
-import numpy as np
 
 from cambrain.core import BuildContext, Percept
 
 READINGS = ("ir", "light")
-REDUCERS = {"max": np.max, "min": np.min, "mean": np.mean}
+REDUCERS = ("max", "min", "mean")  # numpy array methods
 
 
 def _one_of(options):
@@ -63,7 +62,7 @@ class Threshold:
         values = getattr(percept, self.reading)
         if self.index is not None:
             values = values[self.index]
-        x = float(REDUCERS[self.reduce](values))
+        x = float(getattr(values, self.reduce)())  # the array method: np.max(a) costs 4x
         if self.above is not None:
             return 1.0 if x > self.above else 0.0
         return 1.0 if x < self.below else 0.0

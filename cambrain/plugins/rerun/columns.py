@@ -108,8 +108,7 @@ class StepColumns:
         scalars("robot/battery", sc[:, 0])
         scalars("robot/motors/left", sc[:, 1])
         scalars("robot/motors/right", sc[:, 2])
-        scalars("arbiter/selected", [self._index.get(s, -1) if s is not None else -1
-                                     for s in self.selected])
+        scalars("arbiter/selected", [self._index.get(s, -1) for s in self.selected])
         self._send_selection_log(rec)
         self._send_world(rec, index, sc[:, 3:6], ir)
         self.clear()
