@@ -1,7 +1,8 @@
 """The real rerun viewer, headless on a Vulkan software driver, shows a ``cambrain run``.
 
-Skipped (with the reason) when the viewer cannot start: no ``rerun`` binary, or no Vulkan
-adapter (install Debian's ``mesa-vulkan-drivers``).
+Skipped (with the reason) on a machine without a Vulkan driver (Debian's
+``mesa-vulkan-drivers``), which is looked for before any viewer starts; under CI, which
+installs it (``.ci/run``), a missing driver fails these tests instead.
 """
 
 from __future__ import annotations
@@ -21,9 +22,18 @@ import pytest
 from matplotlib.image import imread
 
 from .net import free_port, unavailable
+from .system import vulkan_missing
 from .test_rerun_recording import SIMPLE
 
 pytestmark = pytest.mark.viewer
+
+
+@pytest.fixture(autouse=True)
+def vulkan_driver() -> None:
+    """Skip (fail under CI) before a viewer is started on a machine that cannot render."""
+    reason = vulkan_missing()
+    if reason:
+        unavailable(reason)
 
 WINDOW = (1400, 800)
 WALL = np.array([200, 200, 200]) / 255
