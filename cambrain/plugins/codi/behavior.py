@@ -6,6 +6,8 @@ a shipped module name or a path to a module file, relative to the scenario file.
 
 from __future__ import annotations
 
+import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -13,20 +15,52 @@ import numpy as np
 from cambrain.core import BuildContext, MotorCommand, Percept
 
 from .controller import Controller
+from .growth import Grown, grow
 from .image import cell_type_image
-from .module_file import ModuleFile, load_module, load_shipped, shipped_names
+from .limits import MAX_GROWTH_WORK, growth_cap
+from .module_file import (
+    ModuleFile,
+    ModuleFileError,
+    file_source,
+    load_module,
+    load_shipped,
+    shipped_names,
+)
 
 
 def resolve_module(module: str, base_dir: Path) -> ModuleFile:
     """A shipped name, else a file path (relative to ``base_dir``); clear ValueError if neither."""
+    return _resolve(module, base_dir)[0]
+
+
+def _resolve(module: str, base_dir: Path) -> tuple[ModuleFile, str]:
+    """The module and how messages name it."""
     if module in shipped_names():
-        return load_shipped(module)
+        return load_shipped(module), f"shipped module '{module}'"
+    if "\0" in module:
+        raise ValueError(f"module {module[:40]!r} contains a NUL byte; give a shipped module "
+                         "name or a file path")
     path = Path(module)
     path = path if path.is_absolute() else Path(base_dir) / path
-    if path.is_file():
-        return load_module(path)
-    raise ValueError(f"module '{module}' is neither a shipped module (shipped: "
-                     f"{', '.join(shipped_names()) or 'none yet'}) nor a file: tried {path}")
+    if os.path.lexists(path):  # a directory or a device is refused by load_module, by name
+        return load_module(path), file_source(path)
+    shown = module if len(module) <= 60 else module[:56] + " ..."
+    raise ValueError(f"module '{shown}' is neither a shipped module (shipped: "
+                     f"{', '.join(shipped_names()) or 'none yet'}) nor a file: tried "
+                     f"{str(path)[:200]}")
+
+
+def grow_module(module: ModuleFile, source: str = "module") -> Grown:
+    """Grow a module within :func:`.limits.growth_cap` steps; a module still growing there
+    is refused (ModuleFileError), not run half-grown."""
+    cells = math.prod(module.space)
+    cap = growth_cap(cells)
+    grown = grow(module.chromosome, module.io, cap=cap, torus=module.torus)
+    if not grown.converged[0]:
+        raise ModuleFileError(source, f"still growing after {cap:,} growth steps, the limit "
+                                      f"for {cells:,} cells (cells x growth steps <= "
+                                      f"{MAX_GROWTH_WORK:,})", key="chromosome")
+    return grown
 
 
 class CoDiModule:
@@ -36,8 +70,8 @@ class CoDiModule:
         if not isinstance(module, str) or not module:
             raise ValueError("'module' must be a shipped module name or a module file path")
         if isinstance(max_speed, bool) or not isinstance(max_speed, int | float) \
-                or not max_speed > 0:
-            raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
+                or not 0 < max_speed < math.inf:
+            raise ValueError(f"max_speed must be a finite number > 0, got {max_speed!r}")
         self.module = module
         self.max_speed = float(max_speed)
         self._controller: Controller | None = None
@@ -47,8 +81,9 @@ class CoDiModule:
         self._load(Path(context.base_dir))
 
     def _load(self, base_dir: Path) -> None:
-        self._controller = Controller.for_module(resolve_module(self.module, base_dir),
-                                                 max_speed=self.max_speed)
+        module, source = _resolve(self.module, base_dir)
+        self._controller = Controller(grow_module(module, source), threshold=module.threshold,
+                                      max_speed=self.max_speed)
 
     @property
     def controller(self) -> Controller:

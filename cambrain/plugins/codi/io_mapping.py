@@ -19,6 +19,8 @@ from typing import Any, Literal
 import attrs
 import numpy as np
 
+from .limits import MAX_STEPS_PER_ACTION
+
 IR_MAX = 1023.0
 LIGHT_DARK, LIGHT_BRIGHT = 500.0, 50.0
 
@@ -54,8 +56,9 @@ class IOMapping:
             raise ValueError("input and output cells must all be different")
         if len({len(c) for c in cells}) != 1:
             raise ValueError("input and output cells must have the same dimension")
-        if self.steps_per_action < 1:
-            raise ValueError("steps_per_action must be >= 1")
+        if not 1 <= self.steps_per_action <= MAX_STEPS_PER_ACTION:
+            raise ValueError(f"steps_per_action must be in 1..{MAX_STEPS_PER_ACTION}, "
+                             f"got {self.steps_per_action}")
         if not 0.0 < self.input_rate <= 1.0 or not 0.0 < self.rate_full <= 1.0:
             raise ValueError("input_rate and rate_full must be in (0, 1]")
         if not (-1.0 <= self.silent <= 1.0 and -1.0 <= self.busy <= 1.0):
@@ -111,6 +114,7 @@ class IOMapping:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> IOMapping:
+        """Lenient (attrs converters); module files are read strictly by :mod:`.module_file`."""
         return cls(**d)
 
 
