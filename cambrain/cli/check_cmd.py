@@ -1,12 +1,26 @@
-"""``cambrain check SCENARIO``: validate a scenario and build it, without running."""
+"""``cambrain check SCENARIO``: validate a scenario, build it and try its first step.
+
+Building finds what every factory refuses; the dry step finds what only a live component
+can: a sensor on a reading it cannot compute, a module whose first command is beyond the
+robot, an arbiter that cannot decide. So what passes ``check`` does not fail at step 0 of
+``run``. The dry step uses throwaway components and calls no observer hooks.
+"""
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
+from typing import Any
 
-from cambrain.core import build, default_registry, load_scenario
+import numpy as np
+from rich.markup import escape
+
+from cambrain.core import CambrainError, ScenarioError, build, default_registry, load_scenario
+from cambrain.core.run import Run, StepFailure, check_command
 
 from .output import console, print_json
+
+_SHOWN = 300  # characters of a component's own message
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -22,6 +36,13 @@ def run(args: argparse.Namespace) -> int:
     registry = default_registry()
     scenario = load_scenario(args.scenario, args.overrides, registry=registry)
     built = build(scenario, registry)
+    try:
+        dry_step(built)
+    except CambrainError as exc:
+        text = " ".join(str(exc).split())  # a component's message on one line
+        text = text if len(text) <= _SHOWN else f"{text[:_SHOWN - 4]} ..."
+        raise ScenarioError(f"{text} (in check's dry run of step 0)",
+                            file=args.scenario) from None
     summary = {"scenario": scenario.name, "file": args.scenario, "ok": True,
                "backend": scenario.backend.kind, "arbiter": scenario.arbiter.kind,
                "sensors": list(scenario.sensors), "goals": list(scenario.goals),
@@ -29,7 +50,42 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        console.print(f"[green]ok[/green] {args.scenario}: scenario '{scenario.name}', "
-                      f"{len(built.behaviors)} behaviours under '{scenario.arbiter.kind}', "
-                      f"backend '{scenario.backend.kind}'")
+        console.print(f"[green]ok[/green] {escape(args.scenario)}: scenario "
+                      f"'{scenario.name}', {len(built.behaviors)} behaviours under "
+                      f"'{escape(scenario.arbiter.kind)}', backend "
+                      f"'{escape(scenario.backend.kind)}'")
     return 0
+
+
+def dry_step(built: Run) -> None:
+    """Reset every component as ``Run.run`` does, read every sensor and goal, let every
+    behaviour act once, let the arbiter decide and drive the backend one step, then read
+    the sensors again. Raises :class:`StepFailure` naming what failed."""
+    sc = built.scenario
+    seeds = np.random.SeedSequence(sc.seed).spawn(len(built.behaviors) + 1)
+    percept = _guard(f"backend '{sc.backend.kind}'", "reset", built.backend.reset, sc.seed)
+    for behavior, ss in zip(built.behaviors, seeds[1:], strict=True):
+        _guard(f"behaviour '{behavior.name}'", "reset", behavior.module.reset,
+               np.random.default_rng(ss))
+    _guard(f"arbiter '{sc.arbiter.kind}'", "reset", built.arbiter.reset,
+           np.random.default_rng(seeds[0]))
+    situation = built.situation(0, percept)
+    for behavior in built.behaviors:
+        what = f"behaviour '{behavior.name}'"
+        command = _guard(what, "step 0", behavior.module.act, percept)
+        check_command(what, 0, command, built.max_speed)
+    what = f"arbiter '{sc.arbiter.kind}'"
+    decision = _guard(what, "step 0", built.arbiter.decide, situation, built.behaviors)
+    check_command(what, 0, decision.command, built.max_speed)
+    percept = _guard(f"backend '{sc.backend.kind}'", "step 0", built.backend.step,
+                     decision.command)
+    built.situation(1, percept)
+
+
+def _guard(what: str, when: str, fn: Callable[..., Any], *args: Any) -> Any:
+    try:
+        return fn(*args)
+    except StepFailure:
+        raise
+    except Exception as exc:
+        raise StepFailure(what, 0, f"{type(exc).__name__}: {exc}", when=when) from exc

@@ -13,9 +13,32 @@ import attrs
 
 from .arena import Arena, BatterySpec, Box, Circle, Lamp, RobotSpec, Shape
 from .errors import ScenarioError
-from .tables import Table, check_numbers, describe, one_of
+from .limits import (
+    ARENA_SIZE,
+    COMPONENT_NAME,
+    COMPONENT_NAME_RULE,
+    DT,
+    FILE_NAME,
+    FILE_NAME_RULE,
+    HEADING,
+    MAX_BATTERY,
+    MAX_DEPTH,
+    MAX_ENTRIES,
+    MAX_FILE_BYTES,
+    MAX_GAIN,
+    MAX_PRIORITY,
+    MAX_REACH,
+    MAX_STEPS,
+    MIN_SHAPE,
+    InputRefused,
+    check_text_depth,
+    decode_text,
+    document_problem,
+    read_bounded,
+)
+from .tables import Table, check_numbers, describe, one_of, show
 
-MAX_STEPS_LIMIT = 100_000_000
+MAX_STEPS_LIMIT = MAX_STEPS  # the name run.py imports
 #: Keys of a behaviour table that belong to the scenario format (the network's lists),
 #: not to the behaviour's module; every other key is a module parameter.
 RESERVED_BEHAVIOR_KEYS = ("kind", "preconditions", "add", "delete", "priority", "gain")
@@ -91,14 +114,7 @@ def load_scenario(path: str | Path, overrides: Iterable[str] | Mapping[str, Any]
                   registry: Any = None) -> Scenario:
     """Read, override and validate a scenario file. Raises :class:`ScenarioError`."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario file: {exc.strerror}", file=str(path)) from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"TOML syntax error: {exc}", file=str(path)) from None
+    raw = read_toml(path)
     try:
         raw = apply_overrides(raw, overrides or (), _registry_accepts(registry))
         scenario = parse_scenario(raw, path=path)
@@ -107,6 +123,36 @@ def load_scenario(path: str | Path, overrides: Iterable[str] | Mapping[str, Any]
     except ScenarioError as exc:
         raise exc.located(file=str(path)) from None
     return scenario
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """A TOML file's document, read within the stated limits (:mod:`.limits`): at most
+    ``MAX_FILE_BYTES`` of UTF-8 from a regular file, nested at most ``MAX_DEPTH`` deep."""
+    try:
+        text = decode_text(read_bounded(path, MAX_FILE_BYTES))
+        check_text_depth(text)
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file: {exc.strerror or exc}",
+                            file=str(path)) from None
+    except InputRefused as exc:
+        raise ScenarioError(f"this scenario file {exc}", file=str(path)) from None
+    raw = _loads(text, str(path))
+    problem = document_problem(raw)
+    if problem is not None:
+        raise ScenarioError(problem[1], key=problem[0] or None, file=str(path))
+    return raw
+
+
+def _loads(text: str, file: str | None = None, what: str = "TOML syntax error") -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{what}: {exc}", file=file) from None
+    except RecursionError:  # a construct the depth scan does not see; never a traceback
+        raise ScenarioError(f"nested too deeply: the limit is {MAX_DEPTH} levels",
+                            file=file) from None
+    except ValueError as exc:  # e.g. an integer of more than 4,300 digits
+        raise ScenarioError(f"TOML value error: {exc}", file=file) from None
 
 
 #: the registry category of each kind-carrying table of a scenario
@@ -133,18 +179,36 @@ def _registry_accepts(registry: Any) -> Callable[[str, Any], Container[str] | No
 def parse_override(item: str) -> tuple[str, Any]:
     """``a.b=value``: the value is read as TOML (numbers, booleans, lists), else as a string.
 
-    See :func:`apply_overrides` for what setting a ``kind`` does to the rest of its table.
+    The value is held to the limits of a scenario file (size, nesting depth, 64-bit
+    integers). See :func:`apply_overrides` for what setting a ``kind`` does to the rest of
+    its table.
     """
     if "=" not in item:
-        raise ScenarioError(f"override '{item}' must look like key.path=value")
+        raise ScenarioError(f"override {show(item)} must look like key.path=value")
     key, text = item.split("=", 1)
     key = key.strip()
-    if not key or any(not part for part in key.split(".")):
-        raise ScenarioError(f"override '{item}' has an empty key")
+    parts = key.split(".")
+    if not key or any(not part for part in parts):
+        raise ScenarioError(f"override {show(item)} has an empty key")
+    if len(parts) > MAX_DEPTH:
+        raise ScenarioError(f"override key has {len(parts)} parts; the limit is {MAX_DEPTH}",
+                            key=show(key))
+    if len(text) > MAX_FILE_BYTES:
+        raise ScenarioError(f"override value is {len(text):,} characters; the limit is "
+                            f"{MAX_FILE_BYTES:,}", key=key)
     try:
-        value = tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+        check_text_depth(text, MAX_DEPTH, offset=len(parts) - 1)
+    except InputRefused as exc:
+        raise ScenarioError(f"override value {exc}", key=key) from None
+    try:
+        value = _loads(f"v = {text}")["v"]
+    except ScenarioError as exc:
+        if not exc.detail.startswith("TOML syntax error"):
+            raise ScenarioError(exc.detail, key=key) from None
         value = text
+    problem = document_problem(value, key, len(parts) - 1)
+    if problem is not None:
+        raise ScenarioError(problem[1], key=problem[0])
     return key, value
 
 
@@ -189,15 +253,16 @@ def apply_overrides(raw: dict[str, Any], overrides: Iterable[str] | Mapping[str,
 
 def _box(value: Any, key: str) -> Box:
     x, y, w, h = check_numbers(value, key, 4)
-    if w <= 0 or h <= 0:
-        raise ScenarioError(f"box width and height must be > 0, got {value}", key=key)
+    if w < MIN_SHAPE or h < MIN_SHAPE:
+        raise ScenarioError(f"box width and height must be >= {MIN_SHAPE:g} mm, got {value}",
+                            key=key)
     return Box(x, y, w, h)
 
 
 def _circle(value: Any, key: str) -> Circle:
     x, y, r = check_numbers(value, key, 3)
-    if r <= 0:
-        raise ScenarioError(f"circle radius must be > 0, got {r}", key=key)
+    if r < MIN_SHAPE:
+        raise ScenarioError(f"circle radius must be >= {MIN_SHAPE:g} mm, got {r}", key=key)
     return Circle(x, y, r)
 
 
@@ -208,54 +273,110 @@ def _shape(data: Any, key: str) -> Shape:
     return one_of(Table(data, key), SHAPES)
 
 
+def _inside(shape: Shape, key: str, width: float, height: float) -> None:
+    """A shape must lie inside the room (touching a wall is allowed)."""
+    if isinstance(shape, Box):
+        name, value = "box", [shape.x, shape.y, shape.width, shape.height]
+        x0, y0, x1, y1 = shape.x, shape.y, shape.x + shape.width, shape.y + shape.height
+    else:
+        name, value = "circle", [shape.x, shape.y, shape.radius]
+        x0, y0 = shape.x - shape.radius, shape.y - shape.radius
+        x1, y1 = shape.x + shape.radius, shape.y + shape.radius
+    if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
+        raise ScenarioError(f"{name} {_numbers_text(value)} reaches outside the arena "
+                            f"(it spans x {x0:g}..{x1:g}, y {y0:g}..{y1:g}; the arena is "
+                            f"x 0..{width:g}, y 0..{height:g})", key=f"{key}.{name}")
+
+
+def _numbers_text(values: Iterable[float]) -> str:
+    return f"[{', '.join(f'{v:g}' for v in values)}]"
+
+
 def _list_of_tables(table: Table, name: str) -> list[Table]:
     value = table.raw(name, [])
     if not isinstance(value, list):
         raise ScenarioError(f"expected a list of tables, got {describe(value)}",
                             key=table.key(name))
+    _count(value, table.key(name))
     return [Table(v, f"{table.key(name)}[{i}]") for i, v in enumerate(value)]
 
 
+def _count(entries: Any, key: str) -> None:
+    if len(entries) > MAX_ENTRIES:
+        raise ScenarioError(f"{len(entries)} entries; the limit is {MAX_ENTRIES}", key=key)
+
+
+def check_name(name: str, key: str, *, file_name: bool = False) -> str:
+    """A scenario name (part of a file name) or a component name (part of entity paths,
+    CSV columns and ``--set`` keys) must follow its rule in :mod:`.limits`."""
+    pattern, rule = (FILE_NAME, FILE_NAME_RULE) if file_name else (COMPONENT_NAME,
+                                                                   COMPONENT_NAME_RULE)
+    if not isinstance(name, str) or not pattern.fullmatch(name):
+        what = describe(name) if not isinstance(name, str) else show(name)
+        raise ScenarioError(f"name {what} is not allowed: use {rule}", key=key)
+    return name
+
+
+def _names_of(table: Table) -> list[str]:
+    """The keys of a table of named components (sensors, goals, behaviours, regions)."""
+    _count(table.data, table.path)
+    for name in table.data:
+        check_name(name, table.key(name))
+    return list(table.data)
+
+
 def _parse_arena(t: Table) -> Arena:
-    width, height = t.numbers("size", 2, min=100.0, max=1e6)
-    obstacles = tuple(one_of(o, SHAPES) for o in _list_of_tables(t, "obstacles"))
+    width, height = t.numbers("size", 2, min=ARENA_SIZE[0], max=ARENA_SIZE[1])
+    obstacles = []
+    for ot in _list_of_tables(t, "obstacles"):
+        shape = one_of(ot, SHAPES)
+        _inside(shape, ot.path, width, height)
+        obstacles.append(shape)
     lamps = []
     for lt in _list_of_tables(t, "lamps"):
         x, y = lt.numbers("at", 2)
-        reach = lt.number("reach", 250.0, min=0.0, min_exclusive=True)
+        if not (0 <= x <= width and 0 <= y <= height):
+            raise ScenarioError(f"lamp at [{x:g}, {y:g}] is outside the arena (x 0..{width:g}, "
+                                f"y 0..{height:g})", key=lt.key("at"))
+        reach = lt.number("reach", 250.0, min=0.0, min_exclusive=True, max=MAX_REACH)
         lt.finish()
         lamps.append(Lamp(x, y, reach))
     regions_t = t.table("regions", {})
-    regions = {name: _shape(regions_t.raw(name), regions_t.key(name)) for name in regions_t.data}
+    regions = {}
+    for name in _names_of(regions_t):
+        shape = _shape(regions_t.raw(name), regions_t.key(name))
+        _inside(shape, regions_t.key(name), width, height)
+        regions[name] = shape
     t.finish()
-    return Arena(width, height, obstacles, tuple(lamps), regions)
+    return Arena(width, height, tuple(obstacles), tuple(lamps), regions)
 
 
 def _parse_robot(t: Table, arena: Arena) -> RobotSpec:
     start = t.table("start")
     x, y = start.numbers("at", 2)
-    heading = start.number("heading", 0.0)
+    heading = start.number("heading", 0.0, min=HEADING[0], max=HEADING[1])
     start.finish()
     for coord, value, size in (("x", x, arena.width), ("y", y, arena.height)):
         if not 0 < value < size:
             raise ScenarioError(f"start {coord} = {value} is outside the arena (0..{size})",
                                 key=start.key("at"))
     b = t.table("battery", {})
-    initial = b.number("initial", 2500.0, min=0.0, min_exclusive=True)
-    maximum = b.number("max", max(initial, 2500.0), min=0.0, min_exclusive=True)
+    amount: dict[str, Any] = {"min": 0.0, "max": MAX_BATTERY}
+    initial = b.number("initial", 2500.0, min_exclusive=True, **amount)
+    maximum = b.number("max", max(initial, 2500.0), min_exclusive=True, **amount)
     if initial > maximum:
         raise ScenarioError(f"initial battery {initial} is above max {maximum}",
                             key=b.key("initial"))
     battery = BatterySpec(
         initial=initial, max=maximum,
-        cost_per_step=b.number("cost_per_step", 1.0, min=0.0),
-        recharge_per_step=b.number("recharge_per_step", maximum, min=0.0),
+        cost_per_step=b.number("cost_per_step", 1.0, **amount),
+        recharge_per_step=b.number("recharge_per_step", maximum, **amount),
         region=b.string("region", "recharge_area"),
     )
     b.finish()
     if battery.recharge_per_step > 0 and battery.region not in arena.regions:
         known = ", ".join(arena.regions) or "none defined"
-        raise ScenarioError(f"recharge region '{battery.region}' is not in arena.regions "
+        raise ScenarioError(f"recharge region {show(battery.region)} is not in arena.regions "
                             f"({known})", key=b.key("region"))
     t.finish()
     return RobotSpec(x, y, math.radians(heading), battery)
@@ -267,13 +388,17 @@ def _component(t: Table) -> ComponentSpec:
 
 
 def parse_scenario(raw: Mapping[str, Any], path: Path | None = None) -> Scenario:
-    """Validate a parsed scenario mapping (see ``docs/scenarios``)."""
+    """Validate a parsed scenario mapping (see ``docs/scenarios``), within the stated
+    limits of :mod:`.limits`."""
+    problem = document_problem(raw)
+    if problem is not None:
+        raise ScenarioError(problem[1], key=problem[0] or None)
     root = Table(raw, "")
     meta = root.table("scenario")
-    name = meta.string("name")
+    name = check_name(meta.string("name"), meta.key("name"), file_name=True)
     seed = meta.number("seed", 0, integer=True, min=0, max=2**63 - 1)
-    max_steps = meta.number("max_steps", 20000, integer=True, min=1, max=MAX_STEPS_LIMIT)
-    dt = meta.number("dt", 0.1, min=0.0, max=10.0, min_exclusive=True)
+    max_steps = meta.number("max_steps", 20000, integer=True, min=1, max=MAX_STEPS)
+    dt = meta.number("dt", 0.1, min=DT[0], max=DT[1])
     meta.finish()
 
     backend = _component(root.table("backend"))
@@ -281,12 +406,12 @@ def parse_scenario(raw: Mapping[str, Any], path: Path | None = None) -> Scenario
     robot = _parse_robot(root.table("robot"), arena)
 
     sensors_t = root.table("sensors", {})
-    sensors = {n: _component(sensors_t.table(n)) for n in sensors_t.data}
+    sensors = {n: _component(sensors_t.table(n)) for n in _names_of(sensors_t)}
     sensors_t.seen.update(sensors)
 
     goals_t = root.table("goals", {})
     goals = {}
-    for n in goals_t.data:
+    for n in _names_of(goals_t):
         gt = goals_t.table(n)
         kind = gt.string("kind")
         protected = gt.boolean("protected", False)
@@ -299,30 +424,8 @@ def parse_scenario(raw: Mapping[str, Any], path: Path | None = None) -> Scenario
     behaviors_t = root.table("behaviors")
     if not behaviors_t.data:
         raise ScenarioError("at least one behaviour is needed", key="behaviors")
-    behaviors = {}
-    for n in behaviors_t.data:
-        bt = behaviors_t.table(n)
-        spec = BehaviorSpec(
-            name=n,
-            kind=bt.string("kind"),
-            preconditions=bt.names("preconditions"),
-            add=bt.names("add"),
-            delete=bt.names("delete"),
-            priority=bt.number("priority", None),
-            gain=bt.number("gain", 1.0, min=0.0),
-            params=bt.rest(),
-            key=bt.path,
-        )
-        for field, names, allowed in (("preconditions", spec.preconditions, sensors),
-                                      ("add", spec.add, {**sensors, **goals}),
-                                      ("delete", spec.delete, {**sensors, **goals})):
-            for p in names:
-                if p not in allowed:
-                    what = "sensor" if field == "preconditions" else "sensor or goal"
-                    defined = ", ".join(allowed) or "none"
-                    raise ScenarioError(f"'{p}' is not a defined {what} (defined: {defined})",
-                                        key=f"{bt.path}.{field}")
-        behaviors[n] = spec
+    behaviors = {n: _behavior(behaviors_t.table(n), n, sensors, goals)
+                 for n in _names_of(behaviors_t)}
 
     arbiter = _component(root.table("arbiter"))
     root.finish()
@@ -330,15 +433,39 @@ def parse_scenario(raw: Mapping[str, Any], path: Path | None = None) -> Scenario
                     arbiter, path, dict(raw))
 
 
+def _behavior(bt: Table, name: str, sensors: Mapping[str, Any],
+              goals: Mapping[str, Any]) -> BehaviorSpec:
+    spec = BehaviorSpec(
+        name=name,
+        kind=bt.string("kind"),
+        preconditions=bt.names("preconditions"),
+        add=bt.names("add"),
+        delete=bt.names("delete"),
+        priority=bt.number("priority", None, min=-MAX_PRIORITY, max=MAX_PRIORITY),
+        gain=bt.number("gain", 1.0, min=0.0, max=MAX_GAIN),
+        params=bt.rest(),
+        key=bt.path,
+    )
+    for field, names, allowed in (("preconditions", spec.preconditions, sensors),
+                                  ("add", spec.add, {**sensors, **goals}),
+                                  ("delete", spec.delete, {**sensors, **goals})):
+        for p in names:
+            if p not in allowed:
+                what = "sensor" if field == "preconditions" else "sensor or goal"
+                defined = ", ".join(allowed) or "none"
+                raise ScenarioError(f"{show(p)} is not a defined {what} (defined: {defined})",
+                                    key=f"{bt.path}.{field}")
+    return spec
+
+
 def check_kinds(scenario: Scenario, registry: Any) -> None:
-    """Every kind the scenario names must be registered; say which ones exist if not."""
+    """Every kind the scenario names must be usable: registered by exactly one plugin.
+    If not, say which kinds exist, which plugins claim it twice, or which failed to load."""
     checks = [("backends", scenario.backend), ("arbiters", scenario.arbiter)]
     checks += [("sensors", s) for s in scenario.sensors.values()]
     checks += [("goals", g) for g in scenario.goals.values()]
     checks += [("behaviors", b) for b in scenario.behaviors.values()]
     for category, spec in checks:
-        known = registry.known(category)
-        if spec.kind not in known:
-            raise ScenarioError(f"unknown {category[:-1]} kind '{spec.kind}' "
-                                f"(known kinds: {', '.join(known) or 'none'})",
-                                key=f"{spec.key}.kind")
+        problem = registry.unavailable(category, spec.kind)
+        if problem is not None:
+            raise ScenarioError(problem, key=f"{spec.key}.kind")

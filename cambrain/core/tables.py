@@ -11,6 +11,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from .errors import ScenarioError
+from .limits import MAX_PARAMETER, join_key, key_part
 
 _MISSING = object()
 
@@ -44,7 +45,7 @@ class Table:
         self.seen: set[str] = set()
 
     def key(self, name: str) -> str:
-        return f"{self.path}.{name}" if self.path else name
+        return join_key(self.path, name)
 
     def has(self, name: str) -> bool:
         return name in self.data
@@ -116,7 +117,8 @@ class Table:
         if extra:
             allowed = ", ".join(sorted(self.seen))
             hint = allowed_hint or (f"allowed keys: {allowed}" if allowed else "no keys allowed")
-            raise ScenarioError(f"unknown key '{extra[0]}' ({hint})", key=self.key(extra[0]))
+            raise ScenarioError(f"unknown key '{key_part(extra[0])}' ({hint})",
+                                key=self.key(extra[0]))
 
 
 def check_number(value: Any, key: str, *, integer: bool = False, min: float | None = None,
@@ -143,23 +145,32 @@ def check_numbers(value: Any, key: str, length: int, **limits: Any) -> tuple[flo
 
 
 def check_plain(value: Any, key: str) -> None:
+    """A component parameter: finite floats within +-MAX_PARAMETER, lists, tables."""
     if isinstance(value, float) and not math.isfinite(value):
         raise ScenarioError(f"{value} is not allowed: expected a finite number", key=key)
+    if isinstance(value, float) and abs(value) > MAX_PARAMETER:
+        raise ScenarioError(f"{value} is out of range: a parameter's number must lie within "
+                            f"+-{MAX_PARAMETER:g}", key=key)
     if isinstance(value, list):
         for i, v in enumerate(value):
             check_plain(v, f"{key}[{i}]")
     elif isinstance(value, dict):
         for k, v in value.items():
-            check_plain(v, f"{key}.{k}")
+            check_plain(v, join_key(key, k))
+
+
+def _num(value: float) -> str:
+    """A bound as a message shows it: integers exactly, floats short (1e+09, 0.001)."""
+    return str(value) if isinstance(value, int) else f"{value:g}"
 
 
 def _range_text(lo: float | None, hi: float | None, lo_exclusive: bool) -> str:
     if lo is not None and hi is not None:
-        return f"{lo} {'<' if lo_exclusive else '<='} value <= {hi}"
+        return f"{_num(lo)} {'<' if lo_exclusive else '<='} value <= {_num(hi)}"
     if lo is not None:
-        return f"value {'>' if lo_exclusive else '>='} {lo}"
+        return f"value {'>' if lo_exclusive else '>='} {_num(lo)}"
     if hi is not None:
-        return f"value <= {hi}"
+        return f"value <= {_num(hi)}"
     return "a number"
 
 
