@@ -12,6 +12,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from cambrain.core import CambrainError, ScenarioError, default_registry
+from cambrain.core.executors import DASK_LOST_AFTER
 from cambrain.core.factories import accepted_parameters, instantiate
 from cambrain.core.scenario import parse_override
 
@@ -35,6 +36,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="module file to write (default runs/<task>-seed<N>.json)")
     p.add_argument("--checkpoint", help="checkpoint file (default runs/<task>-seed<N>.ckpt.npz)")
     p.add_argument("--resume", metavar="CHECKPOINT", help="continue an interrupted run")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing checkpoint or module file (another run's)")
+    p.add_argument("--dask-timeout", type=float, default=DASK_LOST_AFTER, metavar="SECONDS",
+                   help="give up after this long without Dask workers or scheduler "
+                        f"(default {DASK_LOST_AFTER:g})")
     p.add_argument("--plot", metavar="PNG", help="save the fitness curve")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
@@ -63,7 +69,7 @@ def _start(args: argparse.Namespace) -> tuple[Any, Any]:
     """A new run, or one resumed from its checkpoint (whose settings win; flags that
     contradict them are an error)."""
     from cambrain.plugins.codi.checkpoint import load_checkpoint
-    from cambrain.plugins.codi.evolve import GAConfig
+    from cambrain.plugins.codi.evolve import GAConfig, saved_config
 
     params = dict(parse_override(p) for p in args.params)
     if not args.resume:
@@ -74,24 +80,85 @@ def _start(args: argparse.Namespace) -> tuple[Any, Any]:
         return make_task(args.task, params), config
     if not Path(args.resume).exists():
         raise CambrainError(f"--resume: no checkpoint at {args.resume}")
-    try:
-        _, meta = load_checkpoint(args.resume)
-        saved = GAConfig(**meta["config"])
-    except (ValueError, KeyError, OSError, TypeError) as exc:
-        raise CambrainError(f"--resume {args.resume}: not a readable checkpoint: {exc}") from None
+    _, meta = load_checkpoint(args.resume)  # a CheckpointError names the file and the fault
+    saved = saved_config(meta, args.resume)
     for field, value in _given(args).items():
         if getattr(saved, field) != value:
             raise CambrainError(f"--resume {args.resume}: the run was made with {field} = "
                                 f"{getattr(saved, field)}, not {value}")
-    if meta["task"] != args.task:
-        raise CambrainError(f"--resume {args.resume}: the checkpoint is for task {meta['task']}")
+    if meta.get("task") != args.task:
+        raise CambrainError(f"--resume {args.resume}: the checkpoint is for task "
+                            f"{meta.get('task')!r}, not {args.task!r}")
+    task_params = meta.get("task_params")
+    if not isinstance(task_params, dict):
+        raise CambrainError(f"checkpoint {args.resume}: meta.json 'task_params' must be an "
+                            "object")
     accepted = accepted_parameters(default_registry().factory("tasks", args.task)) or ()
-    saved_params = {k: v for k, v in meta["task_params"].items() if k in accepted}
+    saved_params = {k: v for k, v in task_params.items() if k in accepted}
     return make_task(args.task, {**saved_params, **params}), saved
 
 
+def _refuse_overwrite(args: argparse.Namespace, out: Path, checkpoint: Path) -> bool:
+    """Another run's files are replaced only with --force (the checkpoint being resumed
+    is this run's own). True if a checkpoint already there may be replaced."""
+    own = bool(args.resume) and checkpoint.resolve() == Path(args.resume).resolve()
+    if args.force:
+        return True
+    if checkpoint.exists() and not own:
+        raise CambrainError(_taken(checkpoint))
+    if out.exists():
+        raise CambrainError(f"module file {out} exists (an earlier run's): pass --force to "
+                            "replace it, or choose another --out")
+    return own
+
+
+def _taken(checkpoint: Path) -> str:
+    return (f"checkpoint {checkpoint} exists (another run's): continue that run with "
+            f"--resume {checkpoint}, or pass --force to start over and replace it")
+
+
+def _resume_hint(args: argparse.Namespace, evo: Any, checkpoint: Path) -> str:
+    """How to go on after an interruption: the checkpoint holds every finished generation."""
+    again = ["cambrain", "evolve", args.task, "--resume", str(checkpoint)]
+    if args.out:
+        again += ["--out", args.out]
+    return (f"the checkpoint {checkpoint} keeps generation {evo.generation} of "
+            f"{evo.config.generations}; continue with: {shlex.join(again)}")
+
+
+def _evolve(args: argparse.Namespace, evo: Any, checkpoint: Path) -> Any:
+    """Run to the end on the chosen executor. Ctrl-C or SIGTERM (the CLI raises them as
+    KeyboardInterrupt) and a lost cluster or worker say how to resume; the checkpoint
+    on disk is the last finished generation's (it is replaced atomically)."""
+    import concurrent.futures.process as cfp
+
+    from cambrain.core.executors import ClusterLost, make_executor
+
+    config = evo.config
+    show = not args.json and sys.stderr.isatty()
+    try:
+        with make_executor(args.workers, args.dask, lost_after=args.dask_timeout) as executor, \
+                Progress(TextColumn(f"[bold]evolve {args.task}[/bold]"), BarColumn(),
+                         MofNCompleteColumn(),
+                         TextColumn("best {task.fields[best]:.3f} mean {task.fields[mean]:.3f}"),
+                         TimeElapsedColumn(), console=err_console,
+                         disable=not show) as progress:
+            bar = progress.add_task("gen", total=config.generations, completed=evo.generation,
+                                    best=evo.history[-1].best if evo.history else 0.0,
+                                    mean=evo.history[-1].mean if evo.history else 0.0)
+            return evo.run(executor, lambda g: progress.update(
+                bar, completed=g.index + 1, best=g.best, mean=g.mean))
+    except KeyboardInterrupt:
+        print(f"stopped: {_resume_hint(args, evo, checkpoint)}", file=sys.stderr)
+        raise
+    except ClusterLost as exc:
+        raise CambrainError(f"{exc}\n{_resume_hint(args, evo, checkpoint)}") from None
+    except cfp.BrokenProcessPool:
+        raise CambrainError("--workers: a worker process died (killed, or out of memory)\n"
+                            f"{_resume_hint(args, evo, checkpoint)}") from None
+
+
 def run(args: argparse.Namespace) -> int:
-    from cambrain.core.executors import make_executor
     from cambrain.plugins.codi.evolve import Evolution
 
     task, config = _start(args)
@@ -99,32 +166,26 @@ def run(args: argparse.Namespace) -> int:
     checkpoint = Path(args.checkpoint or args.resume
                       or f"runs/{args.task}-seed{config.seed}.ckpt.npz")
     for path in (out, checkpoint):  # fail now, not after the run
+        if path.is_dir():
+            raise CambrainError(f"{path}: is a folder; give a file name")
         path.parent.mkdir(parents=True, exist_ok=True)
+    replace = _refuse_overwrite(args, out, checkpoint)
     if args.plot:
         check_plot_path(args.plot)
     argv = [a for a in args.argv if a != "--debug"]
     command = "cambrain " + " ".join(shlex.quote(a) for a in argv)
     if args.resume:
-        try:
-            evo = Evolution.resume(task, args.resume, config)
-        except (ValueError, KeyError, OSError) as exc:
-            raise CambrainError(f"--resume {args.resume}: {exc}") from None
+        evo = Evolution.resume(task, args.resume, config)  # CheckpointError: file and fault
         evo.checkpoint = checkpoint
         command = evo.extra.get("command", command)
     else:
         evo = Evolution(task, config, checkpoint)
         evo.extra["command"] = command
-
-    show = not args.json and sys.stderr.isatty()
-    with make_executor(args.workers, args.dask) as executor, Progress(
-            TextColumn(f"[bold]evolve {args.task}[/bold]"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("best {task.fields[best]:.3f} mean {task.fields[mean]:.3f}"),
-            TimeElapsedColumn(), console=err_console, disable=not show) as progress:
-        bar = progress.add_task("gen", total=config.generations, completed=evo.generation,
-                                best=evo.history[-1].best if evo.history else 0.0,
-                                mean=evo.history[-1].mean if evo.history else 0.0)
-        result = evo.run(executor, lambda g: progress.update(
-            bar, completed=g.index + 1, best=g.best, mean=g.mean))
+    try:  # generation 0 on disk at once: resumable from the start, and the name is ours
+        evo.save(exclusive=not replace)
+    except FileExistsError:
+        raise CambrainError(_taken(checkpoint)) from None
+    result = _evolve(args, evo, checkpoint)
     assert result is not None
     task.save_module(result.best_genome, out, {
         "task": args.task, "seed": config.seed, "command": command,

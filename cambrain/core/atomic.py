@@ -11,8 +11,13 @@ from typing import IO
 
 
 @contextlib.contextmanager
-def atomic_open(path: str | Path, mode: str = "wb") -> Iterator[IO]:
-    """Write to a temporary file in the target's folder, fsync, then ``os.replace``."""
+def atomic_open(path: str | Path, mode: str = "wb", *, exclusive: bool = False) -> Iterator[IO]:
+    """Write to a temporary file in the target's folder, fsync, then ``os.replace``.
+
+    ``exclusive``: the file must not exist yet; the temporary file is hard-linked into
+    place, so of two writers racing for one name exactly one wins and the other gets
+    ``FileExistsError`` (nothing is replaced).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -24,8 +29,25 @@ def atomic_open(path: str | Path, mode: str = "wb") -> Iterator[IO]:
             yield f
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
+        if exclusive:
+            _link_new(tmp, path)
+        else:
+            os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def _link_new(tmp: str, path: Path) -> None:
+    """Put ``tmp`` at ``path`` only if nothing is there (``link`` fails on an existing name)."""
+    try:
+        os.link(tmp, path)
+    except FileExistsError:
+        raise
+    except OSError:  # a file system without hard links: check, then replace (a small race)
+        if path.exists():
+            raise FileExistsError(17, "File exists", str(path)) from None
+        os.replace(tmp, path)
+        return
+    os.unlink(tmp)

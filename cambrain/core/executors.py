@@ -1,18 +1,45 @@
-"""Where fitness is evaluated: in-process, a local process pool, or a Dask cluster.
+"""Where work is done: in-process, a local process pool, or a Dask cluster.
 
-All three are ``concurrent.futures.Executor``s, so the GA does not know which it has.
+All three are ``concurrent.futures.Executor``s, so the GA (and the sweep) do not know which
+they have. Two failures are made loud here rather than silent:
+
+- a pool worker dies with its parent. Workers are forked by multiprocessing's forkserver,
+  which exits when the main process does (its "alive" pipe reaches EOF); each worker asks
+  Linux to SIGKILL it when its parent dies (``PR_SET_PDEATHSIG``) and, on any system,
+  watches ``getppid()`` once a second. So ``kill -9`` of the main process leaves nothing
+  behind, and Ctrl-C reaches only the main process, which then kills its workers;
+- a Dask cluster that has had no worker, or whose scheduler has not answered, for
+  ``lost_after`` seconds fails every pending future with :class:`ClusterLost`, as does a
+  lost scheduler connection (the client cancels its work then). The bound on noticing is
+  ``lost_after`` plus about :data:`DASK_POLL` + :data:`DASK_ASK` seconds.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import ctypes
+import logging
 import multiprocessing
+import os
+import signal
+import sys
 import threading
+import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
 from .errors import CambrainError
+
+#: Seconds without a Dask worker (or a scheduler's answer) before a run gives up.
+DASK_LOST_AFTER = 30.0
+DASK_POLL = 1.0  # seconds between looks at the cluster
+DASK_ASK = 5.0  # seconds one look may wait for the scheduler
+_PR_SET_PDEATHSIG = 1
+
+
+class ClusterLost(CambrainError):
+    """The Dask cluster can no longer run the work: no workers, or no scheduler."""
 
 
 class InlineExecutor(cf.Executor):
@@ -39,29 +66,182 @@ class InlineExecutor(cf.Executor):
 
 
 @contextlib.contextmanager
-def make_executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf.Executor]:
+def make_executor(workers: int | None = None, dask: str | None = None, *,
+                  lost_after: float = DASK_LOST_AFTER) -> Iterator[cf.Executor]:
     """``workers``: a local process pool of that size; ``dask``: a scheduler address
-    (``tcp://127.0.0.1:8786``); neither: in-process."""
+    (``tcp://127.0.0.1:8786``); neither: in-process. Leaving the block normally waits for
+    submitted work; leaving it by an exception (Ctrl-C, SIGTERM, an error) cancels the
+    work not started and kills the pool's workers at once."""
     if workers is not None and dask is not None:
         raise CambrainError("choose either --workers or --dask, not both")
     if dask is not None:
-        from distributed import Client
-
-        try:
-            client = Client(dask, timeout="20s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise CambrainError(f"--dask {dask}: cannot reach the scheduler: {exc}") from None
-        with client:
-            executor = client.get_executor()
+        with _dask_executor(dask, lost_after) as executor:
             yield executor
         return
     if workers is not None:
-        if workers < 1:
-            raise CambrainError(f"--workers must be >= 1, got {workers}")
-        # forkserver: no inherited pymunk/threads state, cheaper than spawn for many tasks
-        ctx = multiprocessing.get_context("forkserver")
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with _process_pool(workers) as pool:
             yield pool
         return
     with InlineExecutor() as inline:
         yield inline
+
+
+# --- local process pool ---------------------------------------------------------------------
+@contextlib.contextmanager
+def _process_pool(workers: int) -> Iterator[cf.ProcessPoolExecutor]:
+    if workers < 1:
+        raise CambrainError(f"--workers must be >= 1, got {workers}")
+    # forkserver: no inherited pymunk/threads state, cheaper than spawn for many tasks
+    ctx = multiprocessing.get_context("forkserver")
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                  initializer=_worker_init)
+    try:
+        yield pool
+    except BaseException:
+        _kill_pool(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _kill_pool(pool: cf.ProcessPoolExecutor) -> None:
+    """Stop now: running evaluations are pure computation, nothing is lost by a kill."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API in 3.11
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        with contextlib.suppress(OSError, ValueError):
+            process.kill()
+    for process in processes:
+        with contextlib.suppress(OSError, ValueError, AssertionError):
+            process.join(timeout=5)
+
+
+def _worker_init() -> None:
+    """First thing in every pool worker: die with the parent; leave Ctrl-C to it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:  # it died before prctl took effect
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="cambrain-parent-watch").start()
+
+
+def _watch_parent(parent: int) -> None:
+    """Where PR_SET_PDEATHSIG is missing: an orphan is adopted, so its ppid changes."""
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+# --- Dask -----------------------------------------------------------------------------------
+@contextlib.contextmanager
+def _dask_executor(address: str, lost_after: float) -> Iterator[DaskExecutor]:
+    from distributed import Client
+
+    if not lost_after > 0:
+        raise CambrainError(f"the Dask timeout must be > 0 seconds, got {lost_after}")
+    quiet = logging.getLogger("distributed")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)  # ClusterLost says it once; no reconnect chatter
+    try:
+        try:
+            client = Client(address, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise CambrainError(f"--dask {address}: cannot reach the scheduler: {exc}") from None
+        executor = DaskExecutor(client, address, lost_after)
+        try:
+            yield executor
+        except BaseException:
+            executor.shutdown(wait=False, cancel_futures=True)
+            raise
+        else:
+            executor.shutdown(wait=True)
+        finally:
+            with contextlib.suppress(Exception):
+                client.close(timeout=5)
+    finally:
+        quiet.setLevel(level)
+
+
+class DaskExecutor(cf.Executor):
+    """A Dask client's executor whose futures fail with :class:`ClusterLost` instead of
+    waiting for ever when the cluster can no longer run them."""
+
+    def __init__(self, client: Any, address: str, lost_after: float = DASK_LOST_AFTER) -> None:
+        self._client, self._address, self._lost_after = client, address, lost_after
+        self._inner = client.get_executor(pure=False)
+        self._pending: set[cf.Future] = set()
+        self._lock = threading.Lock()
+        self._lost: str | None = None
+        self._stop = threading.Event()
+        self._watch = threading.Thread(target=self._watch_cluster, daemon=True,
+                                       name="cambrain-dask-watch")
+        self._watch.start()
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> cf.Future:
+        with self._lock:
+            if self._lost:
+                raise ClusterLost(self._lost)
+            outer: cf.Future = cf.Future()
+            self._pending.add(outer)
+        inner = self._inner.submit(fn, *args, **kwargs)
+        inner.add_done_callback(lambda done: self._settle(outer, done))
+        return outer
+
+    def _settle(self, outer: cf.Future, inner: cf.Future) -> None:
+        with self._lock:
+            self._pending.discard(outer)
+            if outer.done():
+                return
+            if inner.cancelled():  # the client cancels everything when the scheduler goes
+                outer.set_exception(ClusterLost(
+                    f"--dask {self._address}: lost the connection to the scheduler"))
+            elif inner.exception() is not None:
+                outer.set_exception(inner.exception())
+            else:
+                outer.set_result(inner.result())
+
+    def _watch_cluster(self) -> None:
+        since: float | None = None
+        while not self._stop.wait(DASK_POLL):
+            problem = self._problem()
+            if problem is None:
+                since = None
+                continue
+            since = time.monotonic() if since is None else since
+            if time.monotonic() - since >= self._lost_after:
+                self._fail(f"--dask {self._address}: {problem} for {self._lost_after:g} s; "
+                           "giving up")
+                return
+
+    def _problem(self) -> str | None:
+        """None if the cluster can run work now, else what is wrong."""
+        if self._client.status != "running":
+            return "no connection to the scheduler"
+        try:
+            info = self._client.sync(self._client.scheduler.identity, n_workers=0,
+                                     callback_timeout=min(DASK_ASK, self._lost_after))
+        except Exception:  # a timeout or a closed comm: the same answer
+            return "no answer from the scheduler"
+        if not info.get("n_workers"):
+            return "no workers"
+        return None
+
+    def _fail(self, message: str) -> None:
+        with self._lock:
+            self._lost = message
+            pending, self._pending = self._pending, set()
+        for future in pending:
+            with contextlib.suppress(cf.InvalidStateError):
+                future.set_exception(ClusterLost(message))
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        """Stop watching; wait for the work, or cancel it (not if the cluster is lost:
+        there is nobody left to tell)."""
+        self._stop.set()
+        if self._lost is None:
+            with contextlib.suppress(Exception):
+                self._inner.shutdown(wait=wait and not cancel_futures)

@@ -23,10 +23,8 @@ from typing import Any, Protocol, runtime_checkable
 import attrs
 import numpy as np
 
-from .checkpoint import load_checkpoint, save_checkpoint
+from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .chromosome import crossover_segments
-
-CHECKPOINT_VERSION = 1
 
 
 @runtime_checkable
@@ -158,43 +156,44 @@ class Evolution:
 
     # --- checkpoints --------------------------------------------------------------------
     def _meta(self) -> dict[str, Any]:
-        return {"version": CHECKPOINT_VERSION, "task": self.task.name,
-                "task_params": self.task.describe(), "config": attrs.asdict(self.config),
+        return {"task": self.task.name,
+                "task_params": _jsonable(self.task.describe()),
+                "config": attrs.asdict(self.config),
                 "generation": self.generation, "rng": self.rng.bit_generator.state,
                 "history": [attrs.asdict(g) for g in self.history],
                 "evaluations": self.evaluations, "seconds": self.seconds,
                 "extra": self.extra}
 
-    def save(self) -> None:
+    def save(self, *, exclusive: bool = False) -> None:
+        """Checkpoint the state; ``exclusive``: refuse (``FileExistsError``) to replace a
+        file already there, e.g. another run's, when a run starts."""
         if self.checkpoint is not None:
             arrays = {"population": self.population}
             if self.fitness is not None:
                 arrays["fitness"] = self.fitness
-            save_checkpoint(self.checkpoint, arrays, self._meta())
+            save_checkpoint(self.checkpoint, arrays, self._meta(), exclusive=exclusive)
 
     @classmethod
     def resume(cls, task: EvolutionTask, path: str | Path,
                config: GAConfig | None = None) -> Evolution:
-        """Continue from a checkpoint; the task and GA settings must match the original."""
+        """Continue from a checkpoint. The task and GA settings must match the original,
+        and the checkpoint's contents must agree with its settings (shapes, history,
+        counts): a :class:`CheckpointError` says which file and what disagrees."""
         arrays, meta = load_checkpoint(path)
-        saved = GAConfig(**meta["config"])
+        saved = saved_config(meta, path)
         if config is not None and attrs.asdict(config) != attrs.asdict(saved):
-            raise ValueError(f"checkpoint {path} was made with "
-                             f"{_differences(attrs.asdict(saved), attrs.asdict(config))}")
-        if meta["task"] != task.name:
-            raise ValueError(f"checkpoint {path} is for task {meta['task']}, not {task.name}")
+            raise CheckpointError(path, "was made with "
+                                  f"{_differences(attrs.asdict(saved), attrs.asdict(config))}")
+        name = _field(meta, "task", str, path)
+        if name != task.name:
+            raise CheckpointError(path, f"is for task {name}, not {task.name}")
         params = _jsonable(task.describe())
-        if meta["task_params"] != params:
-            raise ValueError(f"checkpoint {path} was made with task parameters "
-                             f"{_differences(meta['task_params'], params)}")
+        saved_params = _field(meta, "task_params", dict, path)
+        if saved_params != params:
+            raise CheckpointError(path, "was made with task parameters "
+                                  f"{_differences(saved_params, params)}")
         evo = cls(task, saved, path)
-        evo.population = arrays["population"]
-        evo.fitness = arrays.get("fitness")
-        evo.generation = meta["generation"]
-        evo.rng.bit_generator.state = meta["rng"]
-        evo.history = [Generation(**g) for g in meta["history"]]
-        evo.evaluations, evo.seconds = meta["evaluations"], meta["seconds"]
-        evo.extra = dict(meta.get("extra", {}))
+        _restore(evo, arrays, meta, Path(path))
         return evo
 
     # --- the loop -----------------------------------------------------------------------
@@ -244,3 +243,106 @@ class Evolution:
 
 def _jsonable(value: Any) -> Any:
     return json.loads(json.dumps(value))
+
+
+# --- reading a checkpoint's contents back, trusting nothing ---------------------------------
+_NUMBER = (int, float)
+
+
+def _field(meta: dict[str, Any], key: str, kind: type | tuple[type, ...], path: str | Path,
+           where: str = "") -> Any:
+    """``meta[key]``, which must be of ``kind`` (``True`` is not an int here); ``where``
+    prefixes the key in messages, e.g. ``config.``."""
+    if key not in meta:
+        raise CheckpointError(path, f"meta.json has no '{where}{key}'")
+    value = meta[key]
+    if isinstance(value, bool) or not isinstance(value, kind):
+        names = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+        raise CheckpointError(path, f"meta.json '{where}{key}' must be {names}, "
+                                    f"got {type(value).__name__}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise CheckpointError(path, f"meta.json '{where}{key}' must be finite, got {value}")
+    return value
+
+
+def saved_config(meta: dict[str, Any], path: str | Path) -> GAConfig:
+    """The GA settings a checkpoint was made with, checked field by field."""
+    raw = _field(meta, "config", dict, path)
+    fields = {f.name: (_NUMBER if f.name == "mutation_rate" else int)
+              for f in attrs.fields(GAConfig)}
+    if set(raw) != set(fields):
+        raise CheckpointError(path, f"meta.json 'config' must hold exactly {sorted(fields)}")
+    values = {k: _field(raw, k, kind, path, "config.") for k, kind in fields.items()}
+    try:
+        return GAConfig(**values)
+    except ValueError as exc:
+        raise CheckpointError(path, f"meta.json 'config': {exc}") from None
+
+
+def _restore(evo: Evolution, arrays: dict[str, np.ndarray], meta: dict[str, Any],
+             path: Path) -> None:
+    """Put a checkpoint's state into a fresh ``evo`` (built with its settings), refusing
+    anything that disagrees with those settings."""
+    config = evo.config
+    generation = _field(meta, "generation", int, path)
+    if not 0 <= generation <= config.generations:
+        raise CheckpointError(path, f"generation {generation} is outside 0..{config.generations}")
+    evo.generation = generation
+    evo.history = _history(_field(meta, "history", list, path), generation, path)
+    evo.evaluations = _field(meta, "evaluations", int, path)
+    if evo.evaluations != generation * config.population:
+        raise CheckpointError(path, f"{evo.evaluations} evaluations do not make {generation} "
+                                    f"generations of {config.population}")
+    evo.seconds = float(_field(meta, "seconds", _NUMBER, path))
+    evo.population = _population(arrays, evo.population, path)
+    evo.fitness = _fitness(arrays, evo, path)
+    try:
+        evo.rng.bit_generator.state = _field(meta, "rng", dict, path)
+    except (TypeError, ValueError, KeyError, OverflowError):
+        raise CheckpointError(path, "meta.json 'rng' is not a random generator's state") from None
+    evo.extra = dict(_field(meta, "extra", dict, path))
+    if not isinstance(evo.extra.get("command", ""), str):
+        raise CheckpointError(path, "meta.json 'extra.command' must be a string")
+
+
+def _history(raw: list[Any], generation: int, path: Path) -> list[Generation]:
+    if len(raw) != generation:
+        raise CheckpointError(path, f"history has {len(raw)} entries for {generation} "
+                                    "finished generations")
+    keys = [f.name for f in attrs.fields(Generation)]
+    history = []
+    for i, entry in enumerate(raw):
+        if not isinstance(entry, dict) or set(entry) != set(keys):
+            raise CheckpointError(path, f"history[{i}] must hold exactly {keys}")
+        values = {k: _field(entry, k, int if k == "index" else _NUMBER, path, f"history[{i}].")
+                  for k in keys}
+        if values["index"] != i:
+            raise CheckpointError(path, f"history[{i}] is numbered {values['index']}")
+        history.append(Generation(**values))
+    return history
+
+
+def _population(arrays: dict[str, np.ndarray], fresh: np.ndarray, path: Path) -> np.ndarray:
+    """The saved population, which must have the shape and type the settings give."""
+    saved = arrays["population"]
+    if saved.shape != fresh.shape or saved.dtype != fresh.dtype:
+        raise CheckpointError(path, f"population is {saved.shape} of {saved.dtype}; the "
+                                    f"settings make {fresh.shape} of {fresh.dtype}")
+    return saved
+
+
+def _fitness(arrays: dict[str, np.ndarray], evo: Evolution, path: Path) -> np.ndarray | None:
+    """Saved only with the last generation, and then it must be the history's last entry."""
+    fitness = arrays.get("fitness")
+    if not evo.done:
+        if fitness is not None:
+            raise CheckpointError(path, "holds fitness values before the last generation")
+        return None
+    shape = (evo.config.population,)
+    if fitness is None or fitness.shape != shape or fitness.dtype != np.float64:
+        raise CheckpointError(path, f"a finished run needs fitness of shape {shape}, float64")
+    last = evo.history[-1]
+    if not np.all(np.isfinite(fitness)) or (last.best, last.mean) != (
+            float(fitness.max()), float(fitness.mean())):
+        raise CheckpointError(path, "fitness does not match the history's last generation")
+    return fitness
