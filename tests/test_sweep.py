@@ -97,14 +97,14 @@ def test_sweep_without_failures_exits_0_with_no_warning(tmp_path):
 
 
 def test_sweep_lists_inline_tables_and_numbers(tmp_path):
-    out = sweep_simple("--set", "arena.size=[800,800],[1200,1200]",
+    out = sweep_simple("--set", "arena.size=[1000,1000],[1200,1200]",
                        "--set", "backend.noise={ir=0.2, light=0.1},{}",
                        "--set", "robot.battery.cost_per_step=1,2", "--out", "r.csv", "--json",
                        cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     rows = list(csv.DictReader((tmp_path / "r.csv").open()))
     assert len(rows) == 16 and not any(r["error"] for r in rows)
-    assert {r["arena.size"] for r in rows} == {"[800, 800]", "[1200, 1200]"}
+    assert {r["arena.size"] for r in rows} == {"[1000, 1000]", "[1200, 1200]"}
     assert {r["backend.noise"] for r in rows} == {"{ir = 0.2, light = 0.1}", "{}"}
     # the numbers reach the scenario as numbers: 20 steps at 1 or 2 per step
     assert {(r["robot.battery.cost_per_step"], r["battery_final"]) for r in rows} == {

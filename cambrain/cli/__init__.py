@@ -1,18 +1,33 @@
-"""The ``cambrain`` command: run, check, evolve, sweep and list plugins."""
+"""The ``cambrain`` command: run, check, evolve, sweep and list plugins.
+
+Exit status: 0 done, 1 a run failed, 2 bad input (or a file that cannot be written),
+130 Ctrl-C (SIGINT), 143 SIGTERM. Both signals stop a run after the step it is in, so its
+summary is printed and its recording is complete up to that step; elsewhere (building, a
+sweep waiting for its workers) they raise KeyboardInterrupt or ``Terminated``, which the
+commands catch to keep what is done. A second signal raises at once.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from typing import Any
 
 from cambrain.core import CambrainError
+from cambrain.core.run import Terminated, request_stop
 
 from . import check_cmd, evolve_cmd, plugins_cmd, run_cmd, sweep_cmd
 
 COMMANDS = [run_cmd, check_cmd, evolve_cmd, sweep_cmd, plugins_cmd]
+
+#: Exit status for a command stopped by SIGINT (Ctrl-C) or SIGTERM: 128 + signal number.
+EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
 
 
 def parser() -> argparse.ArgumentParser:
@@ -26,11 +41,37 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _on_signal(signum: int, frame: Any) -> None:
+    """Stop the running runs at their next step; if there are none, or they were already
+    asked, raise as Ctrl-C would (``Terminated`` for SIGTERM)."""
+    if not request_stop("terminated" if signum == signal.SIGTERM else "interrupted"):
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[None]:
+    """SIGINT and SIGTERM handled as the module docstring says, while the block runs (main
+    thread only; a signal that was ignored when we started stays ignored)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            previous[sig] = signal.signal(sig, _on_signal)
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        return int(args.func(args) or 0)
+        with stop_signals():
+            return int(args.func(args) or 0)
     except BrokenPipeError:  # e.g. `cambrain plugins --json | head`: the reader left
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (silence the flush at exit)
         return 0
@@ -39,9 +80,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        terminated = isinstance(exc, Terminated)
+        print("terminated" if terminated else "interrupted", file=sys.stderr)
+        return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

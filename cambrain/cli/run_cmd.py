@@ -6,6 +6,7 @@ import argparse
 import sys
 from typing import Any
 
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from cambrain.core import History, build, default_registry, hookimpl, load_scenario
@@ -53,14 +54,21 @@ def overrides(args: argparse.Namespace) -> list[str]:
 
 
 def rerun_observers(args: argparse.Namespace, scenario: Any) -> list[object]:
-    """The rerun logger for this run, unless --no-rerun (the rerun plugin is optional)."""
+    """The rerun logger for this run, unless --no-rerun (the rerun plugin is optional); a
+    file it cannot write, or that another run is writing, is refused here, before the run."""
     if args.no_rerun:
         return []
     try:
         from cambrain.plugins.rerun import logger_for_cli
     except ImportError:
         return []
-    return [logger_for_cli(scenario, args.rerun)]
+    logger = logger_for_cli(scenario, args.rerun)
+    logger.claim(scenario)
+    return [logger]
+
+
+#: Exit status by how the run stopped (anything else: 1 if it has an error, else 0).
+EXIT_BY_STOP = {"interrupted": 130, "terminated": 143}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,31 +76,39 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, overrides(args), registry=registry)
     if args.plot:  # fail before the run, not after it
         check_plot_path(args.plot)
-    built = build(scenario, registry)
     observers = rerun_observers(args, scenario)
+    try:
+        built = build(scenario, registry)
+    except BaseException:
+        for obs in observers:
+            obs.release()  # a claimed recording file that no run will write
+        raise
     history = History() if args.plot else None
     if history is not None:
         observers.append(history)
     show_progress = not args.json and sys.stderr.isatty()
-    with Progress(TextColumn(f"[bold]{scenario.name}[/bold] seed {scenario.seed}"), BarColumn(),
-                  MofNCompleteColumn(), TextColumn("battery {task.fields[battery]:.0f}"),
-                  TimeElapsedColumn(), console=err_console, disable=not show_progress,
-                  transient=True) as progress:
+    with Progress(TextColumn(f"[bold]{escape(scenario.name)}[/bold] seed {scenario.seed}"),
+                  BarColumn(), MofNCompleteColumn(),
+                  TextColumn("battery {task.fields[battery]:.0f}"), TimeElapsedColumn(),
+                  console=err_console, disable=not show_progress, transient=True) as progress:
         task = progress.add_task("run", total=built.max_steps,
                                  battery=scenario.robot.battery.initial)
         result = built.run([*observers, ProgressObserver(progress, task)])
+    plot = None
     if args.plot:
         from cambrain.plugins.rerun.plots import plot_run
-        plot_run(built, result, args.plot, history)
+        plot = plot_run(built, result, args.plot, history)
     if args.json:
-        print_json(result.to_dict())
+        print_json({**result.to_dict(), **({"plot": str(plot)} if plot else {})})
     else:
         console.print(result_table(result))
         if result.recording:
-            console.print(f"recording: {result.recording}  "
-                          f"(open it with: rerun {result.recording})")
-    if result.stop_reason == "interrupted":
-        return 130
+            console.print(escape(f"recording: {result.recording}  "
+                                 f"(open it with: rerun {result.recording})"))
+        if plot:
+            console.print(escape(f"plot: {plot}"))
+    if result.stop_reason in EXIT_BY_STOP:
+        return EXIT_BY_STOP[result.stop_reason]
     return 1 if result.error else 0
 
 

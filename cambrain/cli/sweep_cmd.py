@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
+import contextlib
 import csv
 import datetime
 import itertools
@@ -10,9 +12,11 @@ import math
 import re
 import sys
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import attrs
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -25,9 +29,11 @@ from cambrain.core import (
     load_scenario,
     run_scenario,
 )
-from cambrain.core.executors import make_executor
+from cambrain.core.atomic import atomic_open
+from cambrain.core.executors import InlineExecutor, make_executor
+from cambrain.core.run import Terminated
 
-from .output import console, err_console, print_json
+from .output import check_writable, console, err_console, print_json
 
 SET_HELP = (
     "sweep KEY over several values (repeat --set for more keys; every combination is run "
@@ -57,7 +63,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster")
     p.add_argument("--out", default="results.csv", metavar="FILE",
                    help="CSV file with one row per run (default: results.csv; an existing "
-                        "file is overwritten)")
+                        "file is overwritten). Ctrl-C or SIGTERM stops the sweep and keeps "
+                        "the finished runs (exit 130 or 143); rows not finished have "
+                        "stop_reason 'not run', 'interrupted' or 'terminated'")
     p.add_argument("--json", action="store_true",
                    help="print the runs and the summary as JSON instead of a table")
     p.set_defaults(func=run)
@@ -152,6 +160,22 @@ def one_run(scenario: Scenario) -> dict[str, Any]:
     return run_scenario(scenario).to_dict()
 
 
+@attrs.frozen
+class Job:
+    """One run of the sweep: the swept values (as labels), its seed and its scenario."""
+
+    params: dict[str, str]
+    seed: int
+    scenario: Scenario
+
+
+#: ``stop_reason`` of a CSV row whose run never started (the sweep was stopped first).
+NOT_RUN = "not run"
+#: Rows that are not finished runs: left out of the summary and of the failure count.
+UNFINISHED = (NOT_RUN, "interrupted", "terminated")
+EXIT_BY_STOP = {"interrupted": 130, "terminated": 143}
+
+
 def run(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid)
@@ -159,37 +183,105 @@ def run(args: argparse.Namespace) -> int:
     if args.steps is not None and "scenario.max_steps" in keys:
         raise CambrainError("--steps sets scenario.max_steps for every run: sweep "
                             "scenario.max_steps without --steps")
+    out = check_writable(args.out, "--out")
+    jobs = _jobs(args, grid, seeds)
+    rows: list[dict[str, Any] | None] = [None] * len(jobs)
+    show = not args.json and sys.stderr.isatty()
+    stopped = None
+    with make_executor(args.workers, args.dask) as ex, Progress(
+            TextColumn("[bold]sweep[/bold]"), BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn(), console=err_console, disable=not show) as progress:
+        bar = progress.add_task("runs", total=len(jobs))
+        try:
+            _collect(ex, jobs, rows, lambda: progress.advance(bar))
+        except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: keep what is done
+            stopped = "terminated" if isinstance(exc, Terminated) else "interrupted"
+            _abandon(ex)
+    done = [row if row is not None else {**job.params, "seed": job.seed, "stop_reason": NOT_RUN}
+            for job, row in zip(jobs, rows, strict=True)]
+    _write_csv(out, done)
+    finished = [r for r in done if r.get("stop_reason") not in UNFINISHED]
+    summary = _summarise(finished, keys)
+    if args.json:
+        print_json({"runs": done, "summary": summary, "csv": args.out, "stopped": stopped})
+    else:
+        _print_table(args, keys, summary)
+        console.print(escape(f"{len(done)} runs written to {args.out}"))
+    code = _warn_failures(finished, keys)
+    if stopped is not None:
+        print(f"{stopped}: {len(finished)} of {len(done)} runs finished; {args.out} has "
+              f"every row, those not finished with stop_reason "
+              f"'{NOT_RUN}' or '{stopped}'", file=sys.stderr)
+        return EXIT_BY_STOP[stopped]
+    return code
+
+
+def _jobs(args: argparse.Namespace, grid: list, seeds: range) -> list[Job]:
+    """Every run of the sweep; bad input fails here, before any run: each combination of
+    values is built once."""
     last = [] if args.steps is None else [f"scenario.max_steps={args.steps}"]  # wins
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     combos = list(itertools.product(*[[(k, v) for v in vs] for k, vs in grid])) or [()]
     registry = default_registry()
     jobs = []
     for combo in combos:
         params = {k: label for k, (label, _) in combo}
         settings = [f"{k}={text}" for k, (_, text) in combo]
-        # bad input fails here, before any run: every combination is built once
         scenario = load_scenario(args.scenario, [*settings, *last], registry=registry)
         build(scenario, registry)
-        for seed in seeds:
-            jobs.append((params, seed, scenario.with_overrides({"scenario.seed": seed})))
-    rows = []
-    show = not args.json and sys.stderr.isatty()
-    with make_executor(args.workers, args.dask) as ex, Progress(
-            TextColumn("[bold]sweep[/bold]"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), console=err_console, disable=not show) as progress:
-        bar = progress.add_task("runs", total=len(jobs))
-        futures = [ex.submit(one_run, scenario) for *_, scenario in jobs]
-        for (params, seed, _), future in zip(jobs, futures, strict=True):
-            result = future.result()
-            row = {**params, "seed": seed}  # a result field never hides a swept value
-            row.update((k, v) for k, v in _flat(result).items() if k not in row)
-            rows.append(row)
-            progress.advance(bar)
-    _write_csv(Path(args.out), rows)
-    summary = _summarise(rows, keys)
-    if args.json:
-        print_json({"runs": rows, "summary": summary, "csv": args.out})
-        return _warn_failures(rows, keys)
+        jobs += [Job(params, seed, scenario.with_overrides({"scenario.seed": seed}))
+                 for seed in seeds]
+    return jobs
+
+
+def _collect(ex: cf.Executor, jobs: list[Job], rows: list[dict[str, Any] | None],
+             advance: Callable[[], None]) -> None:
+    """Fill ``rows`` (in job order) as runs finish; a run stopped by a signal stops the
+    sweep (raises KeyboardInterrupt or Terminated) with the rows so far kept."""
+    def settle(i: int, future: cf.Future) -> None:
+        rows[i] = _row(jobs[i], future)
+        advance()
+        reason = rows[i].get("stop_reason")
+        if reason == "terminated":
+            raise Terminated()
+        if reason == "interrupted":
+            raise KeyboardInterrupt()
+
+    if isinstance(ex, InlineExecutor):  # it runs at submit: one at a time, to stop between
+        for i, job in enumerate(jobs):
+            settle(i, ex.submit(one_run, job.scenario))
+        return
+    futures = {ex.submit(one_run, job.scenario): i for i, job in enumerate(jobs)}
+    for future in cf.as_completed(futures):
+        settle(futures[future], future)
+
+
+def _row(job: Job, future: cf.Future) -> dict[str, Any]:
+    """A CSV row: the swept values and the seed, then the result's fields (a result field
+    never hides a swept value). A run whose worker failed is a failed run."""
+    try:
+        result = future.result()
+    except Exception as exc:
+        result = {"stop_reason": "error", "error": f"{type(exc).__name__}: {exc}"}
+    row: dict[str, Any] = {**job.params, "seed": job.seed}
+    row.update((k, v) for k, v in _flat(result).items() if k not in row)
+    return row
+
+
+def _abandon(ex: cf.Executor) -> None:
+    """Cancel the runs not started and end the running ones, so the sweep stops now (a
+    local pool's workers would otherwise finish their runs first)."""
+    processes = list((getattr(ex, "_processes", None) or {}).values())
+    try:
+        ex.shutdown(wait=False, cancel_futures=True)
+    except TypeError:  # a Dask ClientExecutor cancels its futures when not waiting
+        ex.shutdown(wait=False)
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.terminate()
+
+
+def _print_table(args: argparse.Namespace, keys: list[str],
+                 summary: list[dict[str, Any]]) -> None:
     t = Table(title=escape(f"sweep {args.scenario}, seeds {args.seeds}"))
     for col in [*keys, "runs", "errors", "alive", "mean steps", "mean recharges",
                 "mean collisions"]:
@@ -200,8 +292,6 @@ def run(args: argparse.Namespace) -> int:
                   _cell(s["mean_recharges"], 1), _cell(s["mean_collisions"], 1),
                   style="red" if s["errors"] else None)
     console.print(t)
-    console.print(escape(f"{len(rows)} runs written to {args.out}"))
-    return _warn_failures(rows, keys)
 
 
 def _warn_failures(rows: list[dict[str, Any]], keys: list[str]) -> int:
@@ -219,14 +309,14 @@ def _warn_failures(rows: list[dict[str, Any]], keys: list[str]) -> int:
 
 def _flat(result: dict[str, Any]) -> dict[str, Any]:
     out = {k: v for k, v in result.items() if k not in ("selections", "recording")}
-    out.update({f"selected:{k}": v for k, v in result["selections"].items()})
+    out.update({f"selected:{k}": v for k, v in result.get("selections", {}).items()})
     return out
 
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """All rows at once, atomically: a reader (or a crash) sees the old file or the new."""
     fields = list(dict.fromkeys(k for r in rows for k in r))
-    with path.open("w", newline="") as f:
+    with atomic_open(path, "w") as f:
         writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()
         writer.writerows(rows)

@@ -8,7 +8,9 @@ from typing import Any
 
 import attrs
 import numpy as np
+import pluggy
 
+from . import hookspecs
 from .errors import CambrainError, ScenarioError
 from .factories import instantiate
 from .interfaces import Arbiter, Backend, Behavior, BuildContext, Module
@@ -24,6 +26,60 @@ class StepFailure(CambrainError):
         self.what, self.step, self.cause = what, step, cause
         self.when = when or f"step {step}"
         super().__init__(f"{what} failed at {self.when}: {cause}")
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM as an exception, raised by the CLI's handler where no run is there to stop at
+    a step boundary: everything that catches Ctrl-C catches it too (exit status 143)."""
+
+
+#: How a run stopped on request, and the ``error`` it then carries.
+STOP_REASONS = {"interrupted": "interrupted by the user", "terminated": "terminated by SIGTERM"}
+
+#: The runs looping in this process now, for :func:`request_stop` (set operations are atomic
+#: under the GIL, so a signal handler may read it while a thread adds to it).
+_running: set[Run] = set()
+
+
+def request_stop(reason: str = "interrupted") -> bool:
+    """Ask every run looping in this process to stop after the step it is in.
+
+    A stop at a step boundary keeps the result, the observers and the recording in
+    agreement (an exception raised at any bytecode could land between counting a step and
+    logging it). Returns False if no run took the request (none is running, or all were
+    already asked): then the caller should raise, so that a second Ctrl-C still stops a
+    run whose step never ends.
+    """
+    return any([run.stop(reason) for run in list(_running)])
+
+
+class _Hooks:
+    """The observer hooks of one run: its own observers, then the installed plugins.
+
+    The observers go on a plugin manager of their own, never on the registry's shared
+    one, so runs in other threads (or later runs) never see them; pluggy still checks
+    their hook names and arguments.
+    """
+
+    def __init__(self, registry: Registry, observers: Sequence[object]) -> None:
+        self.shared = registry.hook
+        self.own = None
+        if observers:
+            pm = pluggy.PluginManager("cambrain")
+            pm.add_hookspecs(hookspecs)
+            for obs in observers:
+                try:
+                    pm.register(obs)
+                    pm.check_pending()
+                except (pluggy.PluginValidationError, ValueError) as exc:
+                    raise CambrainError(f"observer {type(obs).__name__}: {exc}") from None
+            self.own = pm.hook
+
+    def call(self, name: str, **kwargs: Any) -> None:
+        if self.own is not None:
+            getattr(self.own, name)(**kwargs)
+        getattr(self.shared, name)(**kwargs)
+
 
 def check_command(what: str, step: int, cmd: Any, max_speed: float) -> None:
     """A command must be a MotorCommand within the robot's wheel-speed range."""
@@ -73,6 +129,15 @@ class Run:
     arbiter: Arbiter
     max_steps: int
     max_speed: float = math.inf
+    _stop: str | None = attrs.field(default=None, init=False)
+
+    def stop(self, reason: str = "interrupted") -> bool:
+        """Ask this run to stop before its next step (``reason``: a key of STOP_REASONS);
+        safe from another thread or a signal handler. False if it was already asked."""
+        if reason not in STOP_REASONS:
+            raise ValueError(f"reason must be one of {sorted(STOP_REASONS)}, got {reason!r}")
+        first, self._stop = self._stop is None, self._stop or reason
+        return first
 
     def situation(self, step: int, percept: Percept) -> Situation:
         props = {}
@@ -92,30 +157,36 @@ class Run:
         return Situation(step, percept, props, goals, protected)
 
     def run(self, observers: Iterable[object] = ()) -> RunResult:
+        """Reset every component and step until the budget, an empty battery, an error or a
+        stop; the result is kept however the run ends. ``observers`` (objects with
+        ``@hookimpl`` methods) see this run only; installed plugins' hooks see every run."""
         sc = self.scenario
         result = RunResult(scenario=sc.name, seed=sc.seed,
                            selections={b.name: 0 for b in self.behaviors})
-        observers = list(observers)
-        for obs in observers:
-            self.registry.pm.register(obs)
-        hook = self.registry.hook
+        hooks = _Hooks(self.registry, list(observers))
+        self._stop = None
+        _running.add(self)
         try:
-            self._loop(result, hook)
-        except KeyboardInterrupt:
-            result.stop_reason = "interrupted"
-            result.error = "interrupted by the user"
-        except StepFailure as exc:
-            result.stop_reason = "error"
-            result.error = str(exc)
-        finally:
             try:
-                hook.cambrain_run_finished(run=self, result=result)
+                self._loop(result, hooks)
+            except KeyboardInterrupt as exc:  # Ctrl-C without the CLI's handler
+                self._stopped(result, "terminated" if isinstance(exc, Terminated)
+                              else "interrupted")
+            except StepFailure as exc:
+                result.stop_reason = "error"
+                result.error = str(exc)
             finally:
-                for obs in observers:
-                    self.registry.pm.unregister(obs)
+                hooks.call("cambrain_run_finished", run=self, result=result)
+        finally:
+            _running.discard(self)
         return result
 
-    def _loop(self, result: RunResult, hook: Any) -> None:
+    @staticmethod
+    def _stopped(result: RunResult, reason: str) -> None:
+        result.stop_reason = reason
+        result.error = STOP_REASONS[reason]
+
+    def _loop(self, result: RunResult, hooks: _Hooks) -> None:
         sc = self.scenario
         seeds = np.random.SeedSequence(sc.seed).spawn(len(self.behaviors) + 1)
         percept = _at_reset(f"backend '{sc.backend.kind}'", self.backend.reset, sc.seed)
@@ -124,12 +195,14 @@ class Run:
                       np.random.default_rng(ss))
         _at_reset(f"arbiter '{sc.arbiter.kind}'", self.arbiter.reset,
                   np.random.default_rng(seeds[0]))
-        _observe(hook.cambrain_run_started, -1, run=self)
-        battery_sum = 0.0
+        _observe(hooks, "cambrain_run_started", -1, run=self)
         was_colliding = was_recharging = False
         result.stop_reason = "max_steps"
         guards = [b.module for b in self.behaviors if isinstance(b.module, GuardedModule)]
         for step in range(self.max_steps):
+            if self._stop is not None:
+                self._stopped(result, self._stop)
+                break
             for g in guards:
                 g.step = step
             situation = self.situation(step, percept)
@@ -158,11 +231,11 @@ class Run:
             result.recharges += recharging and not was_recharging
             was_colliding, was_recharging = colliding, recharging
             result.distance += math.hypot(percept.pose.x - before.x, percept.pose.y - before.y)
-            battery_sum += percept.battery
             result.battery_min = min(result.battery_min, percept.battery)
             result.battery_final = percept.battery
-            result.battery_mean = battery_sum / result.steps
-            _observe(hook.cambrain_step, step,
+            # a running mean stays finite where a sum of large batteries would overflow
+            result.battery_mean += (percept.battery - result.battery_mean) / result.steps
+            _observe(hooks, "cambrain_step", step,
                      record=StepRecord(step, situation, decision, percept))
             if not self.backend.alive:
                 result.alive = False
@@ -188,10 +261,10 @@ def _read(what: str, step: int, fn: Any, percept: Percept) -> float:
         raise StepFailure(what, step, f"{type(exc).__name__}: {exc}") from exc
 
 
-def _observe(hook_caller: Any, step: int, **kwargs: Any) -> None:
+def _observe(hooks: _Hooks, name: str, step: int, **kwargs: Any) -> None:
     """Call an observer hook; a failing observer stops the run like a failing component."""
     try:
-        hook_caller(**kwargs)
+        hooks.call(name, **kwargs)
     except StepFailure:
         raise
     except Exception as exc:

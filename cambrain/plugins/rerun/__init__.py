@@ -11,15 +11,17 @@ from __future__ import annotations
 from typing import Any
 
 from .blueprint import run_blueprint
-from .logger import DEFAULT_SINK, RerunLogger, sink_kind
+from .logger import DEFAULT_SINK, RecordingFile, RerunLogger, sink_kind
 
 
 def logger_for_cli(scenario: Any, rerun_arg: str | None) -> RerunLogger:
     """``--rerun`` -> a logger: None saves ``runs/<name>-seed<N>.rrd`` under the current
-    directory; ``spawn`` opens a viewer; a ``rerun+http://`` URL streams; ``*.rrd`` saves there."""
+    directory; ``spawn`` opens a viewer; a ``rerun+http://`` URL streams; ``*.rrd`` saves there.
+    Nothing is opened yet: ``RerunLogger.claim`` checks and takes a file before the run."""
     if rerun_arg is None:
         return RerunLogger(f"runs/{scenario.name}-seed{scenario.seed}.rrd")
     return RerunLogger(rerun_arg)
 
 
-__all__ = ["DEFAULT_SINK", "RerunLogger", "logger_for_cli", "run_blueprint", "sink_kind"]
+__all__ = ["DEFAULT_SINK", "RecordingFile", "RerunLogger", "logger_for_cli", "run_blueprint",
+           "sink_kind"]

@@ -1,7 +1,16 @@
-"""``RerunLogger``: an observer that records one run to rerun (a file, a viewer, or a URL)."""
+"""``RerunLogger``: an observer that records one run to rerun (a file, a viewer, or a URL).
+
+A file recording is written to a hidden ``.<name>.partial`` beside its path and renamed
+over the path when the run ends, however it ends (steps, error, Ctrl-C, SIGTERM): a
+reader, or a crash, sees the previous recording or the new complete one, never half of
+one. While a run writes it, the partial file is locked (``flock``, released by the kernel
+when the process dies), and a second run that wants the same recording is refused.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import os
 import uuid
 import warnings
 from pathlib import Path
@@ -15,6 +24,11 @@ from .blueprint import run_blueprint
 from .cells import cell_image
 from .columns import StepColumns
 from .scene import Body, log_arena
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover (not POSIX: no lock, the rename still holds)
+    fcntl = None  # type: ignore[assignment]
 
 DEFAULT_SINK = "runs/{name}-seed{seed}.rrd"
 URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
@@ -33,13 +47,78 @@ def sink_kind(sink: str) -> str:
                         f"FILE.rrd, got '{sink}'")
 
 
+class RecordingFile:
+    """The file of one recording: ``partial`` is written (locked), then renamed to ``path``."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.partial = self.path.with_name(f".{self.path.name}.partial")
+        self._fd: int | None = None
+
+    def claim(self) -> None:
+        """Make the folder, create and lock the partial file: CambrainError (naming the path
+        and what to do) if the recording cannot be written or another run is writing it."""
+        if self.path.is_dir():
+            raise CambrainError(f"cannot write the recording {self.path}: it is a folder; "
+                                f"give a FILE.rrd path with --rerun, or --no-rerun")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._fd = self._lock()
+        except OSError as exc:
+            raise CambrainError(f"cannot write the recording {self.path}: "
+                                f"{exc.strerror or exc}; choose another FILE.rrd with "
+                                f"--rerun, or --no-rerun") from None
+
+    def _lock(self) -> int:
+        while True:
+            fd = os.open(self.partial, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+            if fcntl is None:
+                return fd
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                raise CambrainError(
+                    f"the recording {self.path} is being written by another run (which "
+                    f"holds {self.partial}); wait for it to end, or choose another FILE.rrd "
+                    f"with --rerun") from None
+            try:  # the previous holder may have renamed it in place just before we locked
+                same = os.stat(self.partial).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                os.ftruncate(fd, 0)
+                return fd
+            os.close(fd)
+
+    def commit(self) -> None:
+        """Put the (complete) partial file in place of ``path`` and release the lock."""
+        try:
+            os.replace(self.partial, self.path)
+        finally:
+            self._close()
+
+    def abandon(self) -> None:
+        """Nothing was recorded: remove the partial file and release the lock."""
+        if self._fd is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(self.partial)
+            self._close()
+
+    def _close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
 class RerunLogger:
     """Logs a run to its own ``rr.RecordingStream`` (so several runs can share a process).
 
     ``sink``: a ``.rrd`` path (``{name}`` and ``{seed}`` are filled from the scenario),
     ``"spawn"`` to open a viewer, or a ``rerun+http://.../proxy`` URL of a running one.
     Per-step values are buffered and sent every ``chunk_steps`` steps as columns; the rest
-    is sent when the run ends, however it ends.
+    is sent when the run ends, however it ends. A file is written beside its path and
+    renamed into place at the end (see the module docstring); :meth:`claim` takes it early.
     """
 
     def __init__(self, sink: str = DEFAULT_SINK, *, chunk_steps: int = 2000,
@@ -51,6 +130,32 @@ class RerunLogger:
         self.rec: rr.RecordingStream | None = None
         self.path: Path | None = None
         self._columns: StepColumns | None = None
+        self._file: RecordingFile | None = None
+
+    def file_for(self, scenario: Any) -> Path | None:
+        """The recording's path for ``scenario`` (None unless the sink is a file)."""
+        if self.kind != "file":
+            return None
+        return Path(self.sink.replace("{name}", scenario.name)
+                    .replace("{seed}", str(scenario.seed)))
+
+    def claim(self, scenario: Any) -> None:
+        """Take the recording file of ``scenario`` now, so that a path that cannot be written,
+        or that another run is writing, is refused (CambrainError) before any work; the run
+        started later with this scenario writes there. No-op for a viewer or URL sink."""
+        path = self.file_for(scenario)
+        if path is None or (self._file is not None and self._file.path == path):
+            return
+        self.release()
+        file = RecordingFile(path)
+        file.claim()
+        self._file = file
+
+    def release(self) -> None:
+        """Give up a claimed file that no run has written (the CLI, when a build fails)."""
+        if self._file is not None and self.rec is None:
+            self._file.abandon()
+            self._file = None
 
     @hookimpl
     def cambrain_run_started(self, run: Any) -> None:
@@ -59,9 +164,10 @@ class RerunLogger:
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
         blueprint = run_blueprint(sc.arena, behaviors) if self.send_blueprint else None
         if self.kind == "file":
-            self.path = Path(self.sink.replace("{name}", sc.name).replace("{seed}", str(sc.seed)))
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            rec.save(self.path, default_blueprint=blueprint)
+            self.claim(sc)
+            assert self._file is not None
+            self.path = self._file.path
+            rec.save(self._file.partial, default_blueprint=blueprint)
         elif self.kind == "spawn":
             rec.spawn(default_blueprint=blueprint)
         else:
@@ -104,9 +210,11 @@ class RerunLogger:
 
     @hookimpl
     def cambrain_run_finished(self, run: Any, result: RunResult) -> None:
-        """Send what is buffered and close the sink: also after a failure or Ctrl-C."""
+        """Send what is buffered, close the sink and put a file in place: also after a
+        failure, Ctrl-C or SIGTERM."""
         rec, columns = self.rec, self._columns
         if rec is None:
+            self.release()
             return
         try:
             if columns is not None:
@@ -119,5 +227,14 @@ class RerunLogger:
         finally:
             rec.disconnect()
             self.rec, self._columns = None, None
-        if self.path is not None:
-            result.recording = str(self.path)
+        file, self._file = self._file, None
+        if file is None:
+            return
+        try:
+            file.commit()
+        except OSError as exc:
+            if result.error is None:
+                result.error = (f"could not put the recording in place at {file.path}: "
+                                f"{exc.strerror or exc} (it is left in {file.partial})")
+            return
+        result.recording = str(file.path)
