@@ -58,28 +58,37 @@ def run(args: argparse.Namespace) -> int:
 
 
 def dry_step(built: Run) -> None:
-    """Reset every component as ``Run.run`` does, read every sensor and goal, let every
-    behaviour act once, let the arbiter decide and drive the backend one step, then read
-    the sensors again. Raises :class:`StepFailure` naming what failed."""
+    """Step 0 of ``Run.run`` on the built components, plus what it may not reach: every
+    behaviour acts once on the first percept (not only the one the arbiter picks), then
+    everything is reset again, the arbiter decides, the backend drives one step and the
+    sensors and goals are read on its percept. Raises :class:`StepFailure` naming what
+    failed."""
     sc = built.scenario
-    seeds = np.random.SeedSequence(sc.seed).spawn(len(built.behaviors) + 1)
     percept = _guard(f"backend '{sc.backend.kind}'", "reset", built.backend.reset, sc.seed)
-    for behavior, ss in zip(built.behaviors, seeds[1:], strict=True):
-        _guard(f"behaviour '{behavior.name}'", "reset", behavior.module.reset,
-               np.random.default_rng(ss))
-    _guard(f"arbiter '{sc.arbiter.kind}'", "reset", built.arbiter.reset,
-           np.random.default_rng(seeds[0]))
+    _reset(built)
     situation = built.situation(0, percept)
     for behavior in built.behaviors:
         what = f"behaviour '{behavior.name}'"
         command = _guard(what, "step 0", behavior.module.act, percept)
         check_command(what, 0, command, built.max_speed)
+    _reset(built)  # as run starts: the probe above must not count as a first act
     what = f"arbiter '{sc.arbiter.kind}'"
     decision = _guard(what, "step 0", built.arbiter.decide, situation, built.behaviors)
     check_command(what, 0, decision.command, built.max_speed)
     percept = _guard(f"backend '{sc.backend.kind}'", "step 0", built.backend.step,
                      decision.command)
     built.situation(1, percept)
+
+
+def _reset(built: Run) -> None:
+    """Reset the behaviours and the arbiter with the generators ``Run.run`` gives them."""
+    sc = built.scenario
+    seeds = np.random.SeedSequence(sc.seed).spawn(len(built.behaviors) + 1)
+    for behavior, ss in zip(built.behaviors, seeds[1:], strict=True):
+        _guard(f"behaviour '{behavior.name}'", "reset", behavior.module.reset,
+               np.random.default_rng(ss))
+    _guard(f"arbiter '{sc.arbiter.kind}'", "reset", built.arbiter.reset,
+           np.random.default_rng(seeds[0]))
 
 
 def _guard(what: str, when: str, fn: Callable[..., Any], *args: Any) -> Any:

@@ -195,7 +195,8 @@ def document_problem(value: Any, key: str = "", depth: int = 0,
     is not 64-bit, or a number that is not finite. None if there is none."""
     for path, item, level in walk(value, key):
         if level + depth > limit:
-            return path, f"nested {level + depth} deep; the limit is {limit}"
+            shown = path if len(path) <= 60 else f"{path[:56]} ..."
+            return shown, f"nested {level + depth} deep; the limit is {limit}"
         if isinstance(item, int) and not isinstance(item, bool) and not (
                 INT64[0] <= item <= INT64[1]):
             shown = str(item) if item.bit_length() < 200 else f"of {item.bit_length()} bits"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+import sys
 import tomllib
 from collections.abc import Callable, Container, Iterable, Mapping
 from pathlib import Path
@@ -151,8 +152,12 @@ def _loads(text: str, file: str | None = None, what: str = "TOML syntax error") 
     except RecursionError:  # a construct the depth scan does not see; never a traceback
         raise ScenarioError(f"nested too deeply: the limit is {MAX_DEPTH} levels",
                             file=file) from None
-    except ValueError as exc:  # e.g. an integer of more than 4,300 digits
-        raise ScenarioError(f"TOML value error: {exc}", file=file) from None
+    except ValueError as exc:  # Python refuses integers of more than 4,300 digits
+        detail = str(exc)
+        if "integer string conversion" in detail:
+            detail = (f"an integer of more than {sys.get_int_max_str_digits()} digits; "
+                      f"expected a 64-bit integer")
+        raise ScenarioError(f"TOML value error: {detail}", file=file) from None
 
 
 #: the registry category of each kind-carrying table of a scenario
@@ -192,7 +197,7 @@ def parse_override(item: str) -> tuple[str, Any]:
         raise ScenarioError(f"override {show(item)} has an empty key")
     if len(parts) > MAX_DEPTH:
         raise ScenarioError(f"override key has {len(parts)} parts; the limit is {MAX_DEPTH}",
-                            key=show(key))
+                            key=key if len(key) <= 60 else f"{key[:56]} ...")
     if len(text) > MAX_FILE_BYTES:
         raise ScenarioError(f"override value is {len(text):,} characters; the limit is "
                             f"{MAX_FILE_BYTES:,}", key=key)
