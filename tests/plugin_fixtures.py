@@ -118,3 +118,31 @@ def registry_with_breaks_down():
     registry = Registry()
     registry.add(BreaksDownPlugin(), "breaks_down")
     return registry
+
+
+def distribution_files(dist: str, entry_points: dict[str, str] | str,
+                       modules: dict[str, str] | None = None, version: str = "1.0",
+                       folder: str = "site") -> tuple[tuple[str, str], ...]:
+    """The files of a small installed distribution, as (path, text) pairs under ``folder``
+    (which goes on PYTHONPATH): its modules plus ``NAME-VERSION.dist-info/`` with METADATA
+    and ``entry_points.txt`` for the ``cambrain`` group. ``entry_points`` maps entry-point
+    names to ``module:attr`` values, or is the raw text of the group's lines."""
+    lines = entry_points if isinstance(entry_points, str) else "".join(
+        f"{name} = {value}\n" for name, value in entry_points.items())
+    info = f"{folder}/{dist.replace('-', '_')}-{version}.dist-info"
+    return (*((f"{folder}/{path}", text) for path, text in (modules or {}).items()),
+            (f"{info}/METADATA", f"Metadata-Version: 2.1\nName: {dist}\nVersion: {version}\n"),
+            (f"{info}/entry_points.txt", f"[cambrain]\n{lines}"))
+
+
+def write_distribution(root, dist: str, entry_points: dict[str, str] | str,
+                       modules: dict[str, str] | None = None, version: str = "1.0",
+                       folder: str = "site"):
+    """:func:`distribution_files` written under ``root``; returns the PYTHONPATH folder."""
+    from pathlib import Path
+
+    for path, text in distribution_files(dist, entry_points, modules, version, folder):
+        target = Path(root) / path
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(text, encoding="utf-8")
+    return Path(root) / folder

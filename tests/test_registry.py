@@ -43,20 +43,27 @@ def test_a_plugin_whose_registration_raises_is_named():
     assert "threshold" in reg.known("sensors")
 
 
-def test_duplicate_kind_is_reported_not_replaced():
+def test_duplicate_kind_is_a_conflict_that_names_both_plugins_and_is_never_used():
     class Dup:
         @hookimpl
         def cambrain_register_arbiters(self, register):
             register("priority", object)
 
     reg = Registry(entry_points=False, extra=[Dup()])
-    assert any("already registered" in f.error for f in reg.failures)
-    assert reg.factory("arbiters", "priority") is not object
+    [conflict] = reg.conflicts
+    assert (conflict.category, conflict.kind) == ("arbiters", "priority")
+    assert conflict.plugins == ("cambrain.plugins.arbiters", "tests.test_registry."
+                                "test_duplicate_kind_is_a_conflict_that_names_both_plugins_"
+                                "and_is_never_used.Dup")
+    assert "priority" not in reg.known("arbiters")
+    with pytest.raises(PluginError, match=r"cambrain.plugins.arbiters \(built-in\) and "
+                                          r"tests\.test_registry\..*\.Dup; cambrain will not"):
+        reg.factory("arbiters", "priority")
 
 
 def test_unknown_kind_error_lists_known():
     reg = Registry(entry_points=False)
-    with pytest.raises(PluginError, match=r"known: .*priority"):
+    with pytest.raises(PluginError, match=r"known kinds: .*priority"):
         reg.factory("arbiters", "nope")
 
 

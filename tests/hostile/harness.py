@@ -40,6 +40,7 @@ class HostileCase:
     expect: tuple[str, ...] = ()
     code: int = 2
     stdin: bytes | None = None
+    env: tuple[tuple[str, str], ...] = ()  # extra environment variables, e.g. PYTHONPATH
 
     def __str__(self) -> str:  # pytest ids
         return self.name
@@ -133,6 +134,6 @@ def assert_refused(answer: Answer, *fragments: str, code: int = 2) -> None:
 def run_case(case: HostileCase, tmp_path: Path) -> Answer:
     """Write the case's files, run it, and hold its answer to the bar."""
     write_files(tmp_path, case.files)
-    answer = cambrain(case.argv, tmp_path, stdin=case.stdin)
+    answer = cambrain(case.argv, tmp_path, stdin=case.stdin, env=dict(case.env))
     assert_refused(answer, *case.expect, code=case.code)
     return answer
