@@ -57,9 +57,10 @@ def grow_module(module: ModuleFile, source: str = "module") -> Grown:
     cap = growth_cap(cells)
     grown = grow(module.chromosome, module.io, cap=cap, torus=module.torus)
     if not grown.converged[0]:
-        raise ModuleFileError(source, f"still growing after {cap:,} growth steps, the limit "
-                                      f"for {cells:,} cells (cells x growth steps <= "
-                                      f"{MAX_GROWTH_WORK:,})", key="chromosome")
+        raise ModuleFileError(source, f"still growing after {cap:,} growth steps; a module "
+                                      f"of {cells:,} cells must settle within {cap:,} "
+                                      f"(cells x growth steps <= {MAX_GROWTH_WORK:,})",
+                              key="chromosome")
     return grown
 
 

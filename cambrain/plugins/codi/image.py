@@ -30,6 +30,11 @@ _BY_SALIENCE = np.argsort(_SALIENCE)
 
 def cell_type_image(grown: Grown, index: int = 0, z: int | None = None) -> np.ndarray:
     """``uint8 [Y, X, 3]`` RGB picture of individual ``index`` (no matplotlib needed)."""
+    if not 0 <= index < grown.population:
+        raise ValueError(f"index {index} is not an individual of a population of "
+                         f"{grown.population}")
+    if z is not None and (grown.ndim != 3 or not 0 <= z < grown.space[2]):
+        raise ValueError(f"z {z} is not a slice of the CA-space {grown.space}")
     types = grown.cell_type[index].astype(np.intp)
     if grown.io is not None:
         types[grown.io.index(grown.io.outputs)] = OUTPUT

@@ -90,7 +90,7 @@ def describe(value: Any) -> str:
     if value is None:
         return "null"
     name = next((n for t, n in _NAMES if isinstance(value, t)), type(value).__name__)
-    text = json.dumps(value) if isinstance(value, str) else repr(value)
+    text = json.dumps(value, default=repr)
     return f"{name} {text if len(text) <= 40 else text[:34] + ' ...' + text[-1]}"
 
 
@@ -202,5 +202,6 @@ def check_list(value: Any, key: str, lengths: tuple[int, ...], what: str) -> lis
         raise FieldProblem(key, f"{describe(value)} is not a list; allowed: a list of "
                                 f"{counts} {what}")
     if len(value) not in lengths:
-        raise FieldProblem(key, f"a list of {len(value)} items; allowed: {counts} {what}")
+        items = "1 item" if len(value) == 1 else f"{len(value)} items"
+        raise FieldProblem(key, f"a list of {items}; allowed: {counts} {what}")
     return value
