@@ -119,7 +119,8 @@ def _read_members(f: io.BufferedReader, path: Path, max_bytes: int) -> dict[str,
     except CheckpointError:
         raise
     except Exception as exc:  # zipfile and zlib raise many kinds on damaged input
-        raise CheckpointError(path, f"is damaged ({type(exc).__name__}: {exc})") from None
+        raise CheckpointError(path, f"is damaged or cut short ({type(exc).__name__}: "
+                                    f"{exc})") from None
 
 
 def _check_listing(infos: list[zipfile.ZipInfo], path: Path, max_bytes: int) -> None:
@@ -190,7 +191,7 @@ def _array(raw: bytearray, path: Path, name: str) -> np.ndarray:
         read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
                        else np.lib.format.read_array_header_2_0)
         shape, fortran, dtype = read_header(head)
-    except (ValueError, TypeError, SyntaxError, OverflowError) as exc:
+    except Exception as exc:  # numpy parses the header with tokenize and literal_eval
         raise CheckpointError(path, f"{name} has a bad header ({str(exc)[:120]})") from None
     if dtype.kind not in _DTYPE_KINDS or dtype.fields is not None or dtype.hasobject:
         raise CheckpointError(path, f"{name} holds {dtype}; only numbers are allowed")
