@@ -170,3 +170,163 @@ def test_codi_behaviour_in_a_scenario(tmp_path):
     over["behaviors.avoiding_obstacle.module"] = "nowhere.json"
     with pytest.raises(ScenarioError, match="shipped"):
         run_scenario(load_scenario(scenario_file, over), max_steps=10)
+
+
+# --- reading module files strictly and within their limits (issue 9) ---
+
+SHIPPED_DIR = ROOT / "cambrain" / "plugins" / "codi" / "shipped"
+
+
+def shipped_dict(name: str = "avoid_obstacle") -> dict:
+    return json.loads((SHIPPED_DIR / f"{name}.json").read_text())
+
+
+def write(tmp_path: Path, d: object) -> Path:
+    path = tmp_path / "m.json"
+    path.write_text(json.dumps(d))
+    return path
+
+
+@pytest.mark.parametrize("name", ["avoid_obstacle", "follow_light"])
+def test_shipped_modules_grow_as_before_within_the_limits(name, tmp_path):
+    """The strict reader and the growth cap change nothing for the shipped modules: the
+    same chromosome, mapping and grown structure as the uncapped ``grow``."""
+    from cambrain.plugins.codi.behavior import grow_module
+    from cambrain.plugins.codi.limits import growth_cap
+
+    module = load_shipped(name)
+    d = shipped_dict(name)
+    assert module.io.to_dict() == d["io"] and list(module.space) == d["space"]
+    assert growth_cap(144) == 144
+    capped, free = grow_module(module), grow(module.chromosome, module.io, torus=module.torus)
+    for field in ("cell_type", "gate", "inhibitory", "owner", "steps"):
+        assert (getattr(capped, field) == getattr(free, field)).all()
+    assert load_module(write(tmp_path, d)).chromosome.segments().tobytes() == \
+        module.chromosome.segments().tobytes()
+
+
+def test_growth_cap_never_cuts_spaces_up_to_4096_cells():
+    from cambrain.plugins.codi.limits import MAX_GROWTH_WORK, growth_cap
+
+    assert [growth_cap(n) for n in (144, 4096, 4097, 13_824, 16_384)] == \
+        [144, 4096, MAX_GROWTH_WORK // 4097, 1213, 1024]
+
+
+@pytest.mark.parametrize(("key", "value", "fragment"), [
+    (("torus",), "false", "key 'torus': string \"false\" is not a boolean"),
+    (("torus",), 0, "is not a boolean"),
+    (("threshold",), 2.9, "key 'threshold': number 2.9 is not an integer"),
+    (("threshold",), 2.0, "is not an integer"),
+    (("threshold",), 0, "1..8"),
+    (("version",), True, "version"),
+    (("space",), [12, 12, 1, 1], "2 or 3"),
+    (("space",), ["12", 12], "key 'space[0]'"),
+    (("io", "steps_per_action"), 12.5, "key 'io.steps_per_action'"),
+    (("io", "steps_per_action"), 0, "1..1024"),
+    (("io", "rate_full"), "0.5", "key 'io.rate_full'"),
+    (("io", "busy"), -1.5, "[-1.0, 1.0]"),
+    (("io", "coding"), "poisson", '"deterministic" or "bernoulli"'),
+    (("io", "inputs", 0), [1, 0, 0], "key 'io.inputs[0]'"),
+    (("io", "inputs", 0, 1), -1, "key 'io.inputs[0][1]'"),
+    (("io", "extra"), 1, "key 'io.extra': unknown key"),
+    (("chromosome", "layout"), 7, "key 'chromosome.layout'"),
+    (("chromosome", "data"), 5, "key 'chromosome.data'"),
+    (("made",), "by hand", "key 'made'"),
+])
+def test_strict_conversion_names_file_key_value_and_what_is_allowed(tmp_path, key, value,
+                                                                     fragment):
+    from cambrain.core import CambrainError
+
+    d = shipped_dict()
+    node = d
+    for part in key[:-1]:
+        node = node[part]
+    node[key[-1]] = value
+    path = write(tmp_path, d)
+    with pytest.raises(CambrainError) as err:
+        load_module(path)
+    message = str(err.value)
+    assert message.startswith(f"module file {path}") and fragment in message, message
+    assert "allowed" in message or "unknown" in message or "version" in message
+
+
+def test_cost_is_checked_before_the_chromosome_is_decoded(tmp_path):
+    """A 10^4 x 10^4 space with no chromosome at all: refused for its size, at once."""
+    import time
+
+    d = shipped_dict()
+    d["space"] = [10_000, 10_000]
+    d["chromosome"] = {"data": 17}
+    start = time.monotonic()
+    with pytest.raises(ValueError, match="key 'space': 10000 x 10000 is 100,000,000 cells"):
+        load_module(write(tmp_path, d))
+    assert time.monotonic() - start < 0.5
+    d["space"] = [128, 128]
+    d["io"]["steps_per_action"] = 200
+    with pytest.raises(ValueError, match=r"key .io\.steps_per_action.: 200 signalling steps"):
+        load_module(write(tmp_path, d))
+
+
+def test_files_are_bounded_before_they_are_read(tmp_path):
+    """A sparse 10 GB file is refused from its size, /dev/zero as a device; neither is read."""
+    from cambrain.plugins.codi.limits import MAX_FILE_BYTES
+
+    sparse = tmp_path / "huge.json"
+    with sparse.open("wb") as fh:
+        fh.truncate(10 * 2**30)
+    with pytest.raises(ValueError, match="10,737,418,240 bytes; the limit is 1,048,576"):
+        load_module(sparse)
+    with pytest.raises(ValueError, match="character device"):
+        load_module("/dev/zero")
+    with pytest.raises(ValueError, match="directory"):
+        load_module(tmp_path)
+    at_limit = tmp_path / "padded.json"
+    text = json.dumps(shipped_dict())
+    at_limit.write_text(text + " " * (MAX_FILE_BYTES - len(text)))
+    assert load_module(at_limit).space == (12, 12)  # exactly the limit is allowed
+    at_limit.write_text(text + " " * (MAX_FILE_BYTES - len(text) + 1))
+    with pytest.raises(ValueError, match="limit"):
+        load_module(at_limit)
+
+
+@pytest.mark.parametrize(("content", "fragment"), [
+    (b"\xff\xfe{\x00}\x00", "UTF-16"),
+    (b'{"format": "\xc3\x28"}', "not valid UTF-8"),
+    (b"{\n  \"format\": 1,,\n}", "line 2 column"),
+    (b"[" * 100_000 + b"]" * 100_000, "deep"),
+    (b'{"a": -Infinity}', "-Infinity is not allowed"),
+    (b'{"a": 1' + b"0" * 5000 + b"}", "digits"),
+    (b'"module"', "string \"module\" is not a JSON object"),
+    (b"null", "null is not a JSON object"),
+])
+def test_unreadable_json_is_refused_with_the_reason(tmp_path, content, fragment):
+    from cambrain.plugins.codi.module_file import ModuleFileError
+
+    path = tmp_path / "m.json"
+    path.write_bytes(content)
+    with pytest.raises(ModuleFileError) as err:
+        load_module(path)
+    assert str(path) in str(err.value) and fragment in str(err.value), str(err.value)
+
+
+def test_a_serpentine_module_is_refused_at_its_growth_cap_quickly(tmp_path):
+    """Growth of a 128 x 128 serpentine stops at 1,024 steps and the behaviour refuses it
+    when bound (which ``cambrain check`` does), in well under a second of growth."""
+    import time
+
+    from tests.hostile.test_modules import serpentine
+
+    save_module(tmp_path / "snake.json", serpentine((128, 128)))
+    mod = CoDiModule("snake.json")
+    start = time.monotonic()
+    with pytest.raises(ValueError, match="key 'chromosome': still growing after 1,024"):
+        mod.bind(context(tmp_path))
+    assert time.monotonic() - start < 5
+    save_module(tmp_path / "snake.json", serpentine((40, 40)))  # 1,482 steps: allowed
+    mod.bind(context(tmp_path))
+    assert mod.controller.network.grown.steps[0] >= 39 * 38
+
+
+def test_steps_per_action_is_bounded_for_evolution_too():
+    with pytest.raises(ValueError, match=r"steps_per_action must be in 1\.\.1024"):
+        IOMapping.default((12, 12), steps_per_action=10**6)
