@@ -72,7 +72,7 @@ class CoDiModule:
             raise ValueError("'module' must be a shipped module name or a module file path")
         if isinstance(max_speed, bool) or not isinstance(max_speed, int | float) \
                 or not 0 < max_speed < math.inf:
-            raise ValueError(f"max_speed must be a finite number > 0, got {max_speed!r}")
+            raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
         self.module = module
         self.max_speed = float(max_speed)
         self._controller: Controller | None = None
