@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -13,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from cambrain.cli import main, run_cmd
-from cambrain.core import load_scenario, run_scenario
+from cambrain.core import hookimpl, load_scenario, run_scenario
 from cambrain.plugins.rerun import RerunLogger
 
 from .net import free_port, unavailable
@@ -110,3 +111,42 @@ def test_streaming_to_a_url(tmp_path):
     finally:
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=10)
+
+
+def test_plot_says_where_it_wrote_its_file(tmp_path):
+    out = cambrain("--steps", "40", "--no-rerun", "--plot", "figs/run.png", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert "plot: figs/run.png" in out.stdout.splitlines()
+    assert (tmp_path / "figs" / "run.png").read_bytes()[:4] == b"\x89PNG"
+    out = cambrain("--steps", "40", "--no-rerun", "--plot", "run.png", "--json", cwd=tmp_path)
+    assert out.returncode == 0 and json.loads(out.stdout)["plot"] == "run.png"
+
+
+def test_an_unwritable_recording_is_refused_before_the_run(tmp_path):
+    """Exit 2 and one line, as for --plot, not exit 1 inside the summary after the work."""
+    (tmp_path / "runs").write_text("a file where the recordings folder would be\n")
+    out = cambrain("--steps", "20000", cwd=tmp_path)
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.strip() == (
+        "error: cannot write the recording runs/simple-seed1.rrd: runs is a file, not a "
+        "folder; choose another FILE.rrd with --rerun, or --no-rerun")
+
+
+def test_a_recording_is_written_beside_its_path_and_renamed_at_the_end(tmp_path):
+    """During the run the recording is '.NAME.partial' (an earlier recording stays whole);
+    at the end it replaces NAME, also when the run fails."""
+    seen = []
+
+    class Look:
+        @hookimpl
+        def cambrain_step(self, record):
+            if record.step == 5:
+                seen.append(sorted(p.name for p in tmp_path.iterdir()))
+
+    (tmp_path / "x.rrd").write_bytes(b"an earlier recording")
+    scenario = load_scenario(SIMPLE, ["scenario.max_steps=20"])
+    result = run_scenario(scenario, observers=[RerunLogger(str(tmp_path / "x.rrd")), Look()])
+    assert seen == [[".x.rrd.partial", "x.rrd"]]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.rrd"]
+    assert result.recording == str(tmp_path / "x.rrd")
+    assert read_recording(tmp_path / "x.rrd")["robot/battery"].steps.tolist() == list(range(20))

@@ -182,3 +182,44 @@ def test_a_failing_reset_stops_the_run_like_a_failing_step(override, what):
     result = run_scenario(scenario, [Watch()], Registry(extra=[BadResetPlugin()]))
     assert result.stop_reason == "error" and result.steps == 0 and finished == ["error"]
     assert result.error == f"{what} failed at reset: RuntimeError: calibration lost"
+
+
+def test_an_observer_with_a_misspelt_hook_is_named():
+    from cambrain.core import CambrainError
+
+    class Typo:
+        @hookimpl
+        def cambrain_stpe(self, record):
+            pass
+
+    built = build(parse_scenario(point_scenario_raw(steps=3)), make_registry())
+    with pytest.raises(CambrainError, match="observer Typo: .*cambrain_stpe"):
+        built.run([Typo()])
+
+
+def test_observers_see_their_run_only_and_plugins_see_every_run():
+    """Observers go to the run, not to the shared plugin manager; an installed plugin's
+    ``cambrain_step`` still sees every run's steps."""
+    every: list[int] = []
+
+    class Installed:
+        @hookimpl
+        def cambrain_step(self, record):
+            every.append(record.step)
+
+    class Mine:
+        def __init__(self):
+            self.steps: list[int] = []
+
+        @hookimpl
+        def cambrain_step(self, record):
+            self.steps.append(record.step)
+            assert self not in registry.pm.get_plugins()
+
+    registry = make_registry()
+    registry.add(Installed())
+    a, b = Mine(), Mine()
+    build(parse_scenario(point_scenario_raw(steps=4)), registry).run([a])
+    build(parse_scenario(point_scenario_raw(steps=6)), registry).run([b])
+    assert a.steps == [0, 1, 2, 3] and b.steps == list(range(6))
+    assert every == [*range(4), *range(6)]

@@ -26,6 +26,18 @@ from rich.table import Table
 
 from cambrain.core import CambrainError
 
+
+def why_not_writable(path: Path, exc: OSError) -> str:
+    """The reason a file cannot be made at ``path``, for people: "File exists" from mkdir
+    means that a folder on the way is a file."""
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                return f"{parent} is a file, not a folder"
+            break
+    return exc.strerror or str(exc)
+
+
 #: Columns of a console that is not a terminal: wide enough that no line ever wraps.
 PIPE_WIDTH = 10_000
 
@@ -62,7 +74,7 @@ def check_writable(path: str | Path, flag: str) -> Path:
         os.unlink(probe)
     except OSError as exc:
         raise CambrainError(f"{flag} {path}: cannot write there: "
-                            f"{exc.strerror or exc}") from None
+                            f"{why_not_writable(out, exc)}") from None
     return out
 
 

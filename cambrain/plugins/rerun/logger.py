@@ -47,6 +47,17 @@ def sink_kind(sink: str) -> str:
                         f"FILE.rrd, got '{sink}'")
 
 
+def why_not_writable(path: Path, exc: OSError) -> str:
+    """The reason a file cannot be made at ``path``, for people: "File exists" from mkdir
+    means that a folder on the way is a file."""
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                return f"{parent} is a file, not a folder"
+            break
+    return exc.strerror or str(exc)
+
+
 class RecordingFile:
     """The file of one recording: ``partial`` is written (locked), then renamed to ``path``."""
 
@@ -66,8 +77,8 @@ class RecordingFile:
             self._fd = self._lock()
         except OSError as exc:
             raise CambrainError(f"cannot write the recording {self.path}: "
-                                f"{exc.strerror or exc}; choose another FILE.rrd with "
-                                f"--rerun, or --no-rerun") from None
+                                f"{why_not_writable(self.path, exc)}; choose another FILE.rrd "
+                                f"with --rerun, or --no-rerun") from None
 
     def _lock(self) -> int:
         while True:
