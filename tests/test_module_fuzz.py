@@ -9,6 +9,7 @@ the wrong type, or by arrays nested thousands deep; its text truncated or a byte
 
 from __future__ import annotations
 
+import base64
 import copy
 import json
 import math
@@ -158,3 +159,34 @@ def test_mutated_shipped_module(folder, content):
 @given(damaged_text())
 def test_truncated_or_flipped_module(folder, content):
     answers_cleanly(folder, content)
+
+
+@st.composite
+def odd_valid_module(draw: st.DrawFn) -> str:
+    """A module file that follows every rule, in odd shapes: sides of 1, a torus of 2, any
+    segment bytes, any threshold and coding. It must load, grow and step."""
+    ndim = draw(st.sampled_from([2, 3]))
+    space = draw(st.lists(st.integers(1, 6), min_size=ndim, max_size=ndim)
+                 .filter(lambda s: math.prod(s) >= 10))
+    cells = draw(st.lists(st.tuples(*[st.integers(0, s - 1) for s in space]), min_size=10,
+                          max_size=10, unique=True))
+    faces = (1 << 2 * ndim) - 1
+    segments = draw(st.lists(st.integers(0, 255), min_size=math.prod(space),
+                             max_size=math.prod(space)))
+    data = bytes(s & (0b11000000 | faces) for s in segments)
+    io = {"inputs": [list(c) for c in cells[:8]], "outputs": [list(c) for c in cells[8:]],
+          "reading": draw(st.sampled_from(["ir", "light"])),
+          "steps_per_action": draw(st.integers(1, 64)),
+          "input_rate": draw(st.floats(1e-6, 1.0)),
+          "coding": draw(st.sampled_from(["deterministic", "bernoulli"])),
+          "rate_full": draw(st.floats(1e-6, 1.0)), "silent": draw(st.floats(-1, 1)),
+          "busy": draw(st.floats(-1, 1))}
+    return json.dumps({"format": "cambrain.codi.module", "version": 1, "space": space,
+                       "torus": draw(st.booleans()), "threshold": draw(st.integers(1, 8)),
+                       "io": io, "chromosome": {"data": base64.b64encode(data).decode()}})
+
+
+@FUZZ
+@given(odd_valid_module())
+def test_a_module_that_follows_the_rules_loads_and_steps(folder, content):
+    assert answers_cleanly(folder, content) is not None

@@ -23,7 +23,7 @@ from cambrain.plugins.codi import Chromosome, IOMapping, ModuleFile
 from cambrain.plugins.codi.directions import OFFSETS
 from tests.conftest import ARENAS
 
-from .harness import HostileCase, cambrain, run_case
+from .harness import SECONDS, HostileCase, cambrain, run_case
 
 SHIPPED = Path(__file__).resolve().parents[2] / "cambrain/plugins/codi/shipped"
 SIMPLE = (ARENAS / "simple.toml").read_text()
@@ -221,4 +221,4 @@ def test_the_largest_module_that_passes_is_quick(tmp_path):
     (tmp_path / "s.toml").write_text(scenario("m.json"))
     (tmp_path / "m.json").write_text(as_json(serpentine((64, 64)).to_dict()))
     answer = cambrain(["check", "s.toml"], tmp_path)
-    assert answer.code == 0 and answer.seconds < 8, answer.describe()
+    assert answer.code == 0 and answer.seconds < SECONDS, answer.describe()

@@ -109,7 +109,8 @@ def grow(chrom: Chromosome, io: IOMapping | None = None, *, cap: int | None = No
 
     ``io`` forces its input cells to INPUT and its output cells to NEURON. ``cap`` bounds
     the number of growth steps (default: the number of cells, which always suffices because
-    every non-final step grows at least one cell).
+    every non-final step grows at least one cell). The ``codi`` behaviour passes
+    :func:`.limits.growth_cap` and refuses a module still growing there (``converged``).
     """
     shape = chrom.seed.shape
     ndim = chrom.ndim
