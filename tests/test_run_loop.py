@@ -193,7 +193,7 @@ def test_an_observer_with_a_misspelt_hook_is_named():
             pass
 
     built = build(parse_scenario(point_scenario_raw(steps=3)), make_registry())
-    with pytest.raises(CambrainError, match="observer Typo: .*cambrain_stpe"):
+    with pytest.raises(CambrainError, match=r"observer Typo: .*cambrain_stpe"):
         built.run([Typo()])
 
 

@@ -315,7 +315,8 @@ def _flat(result: dict[str, Any]) -> dict[str, Any]:
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
     """All rows at once, atomically: a reader (or a crash) sees the old file or the new."""
-    fields = list(dict.fromkeys(k for r in rows for k in r))
+    ran_first = sorted(rows, key=lambda r: r.get("stop_reason") == NOT_RUN)  # stable
+    fields = list(dict.fromkeys(k for r in ran_first for k in r))  # same order every time
     with atomic_open(path, "w") as f:
         writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()

@@ -115,7 +115,12 @@ class StepRecord:
 
 @attrs.define
 class RunResult:
-    """The outcome of a run; kept even when a run stops early."""
+    """The outcome of a run; kept even when a run stops early.
+
+    ``stop_reason``: ``max_steps``, ``battery_empty``, ``error`` (``error`` says what failed
+    and when), ``interrupted`` (Ctrl-C) or ``terminated`` (SIGTERM); ``not started`` until
+    the first step. A stopped run's counts cover the steps it took (``steps``).
+    """
 
     scenario: str
     seed: int
