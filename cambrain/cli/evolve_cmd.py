@@ -119,6 +119,8 @@ def _taken(checkpoint: Path) -> str:
 
 def _resume_hint(args: argparse.Namespace, evo: Any, checkpoint: Path) -> str:
     """How to go on after an interruption: the checkpoint holds every finished generation."""
+    if not checkpoint.exists():
+        return "no generation was checkpointed; nothing to resume"
     again = ["cambrain", "evolve", args.task, "--resume", str(checkpoint)]
     if args.out:
         again += ["--out", args.out]
@@ -126,10 +128,13 @@ def _resume_hint(args: argparse.Namespace, evo: Any, checkpoint: Path) -> str:
             f"{evo.config.generations}; continue with: {shlex.join(again)}")
 
 
-def _evolve(args: argparse.Namespace, evo: Any, checkpoint: Path) -> Any:
-    """Run to the end on the chosen executor. Ctrl-C or SIGTERM (the CLI raises them as
-    KeyboardInterrupt) and a lost cluster or worker say how to resume; the checkpoint
-    on disk is the last finished generation's (it is replaced atomically)."""
+def _evolve(args: argparse.Namespace, evo: Any, checkpoint: Path, replace: bool) -> Any:
+    """Run to the end on the chosen executor. Generation 0 is checkpointed once the
+    executor is up (a run that cannot start leaves no file in the way of the next), and
+    only if no other file took the name meanwhile, unless ``replace``. Ctrl-C or SIGTERM
+    (the CLI raises them as KeyboardInterrupt) and a lost cluster or worker say how to
+    resume; the checkpoint on disk is the last finished generation's (it is replaced
+    atomically)."""
     import concurrent.futures.process as cfp
 
     from cambrain.core.executors import ClusterLost, make_executor
@@ -146,6 +151,10 @@ def _evolve(args: argparse.Namespace, evo: Any, checkpoint: Path) -> Any:
             bar = progress.add_task("gen", total=config.generations, completed=evo.generation,
                                     best=evo.history[-1].best if evo.history else 0.0,
                                     mean=evo.history[-1].mean if evo.history else 0.0)
+            try:
+                evo.save(exclusive=not replace)
+            except FileExistsError:
+                raise CambrainError(_taken(checkpoint)) from None
             return evo.run(executor, lambda g: progress.update(
                 bar, completed=g.index + 1, best=g.best, mean=g.mean))
     except KeyboardInterrupt:
@@ -181,11 +190,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         evo = Evolution(task, config, checkpoint)
         evo.extra["command"] = command
-    try:  # generation 0 on disk at once: resumable from the start, and the name is ours
-        evo.save(exclusive=not replace)
-    except FileExistsError:
-        raise CambrainError(_taken(checkpoint)) from None
-    result = _evolve(args, evo, checkpoint)
+    result = _evolve(args, evo, checkpoint, replace)
     assert result is not None
     task.save_module(result.best_genome, out, {
         "task": args.task, "seed": config.seed, "command": command,

@@ -3,12 +3,13 @@
 All three are ``concurrent.futures.Executor``s, so the GA (and the sweep) do not know which
 they have. Two failures are made loud here rather than silent:
 
-- a pool worker dies with its parent. Workers are forked by multiprocessing's forkserver,
-  which exits when the main process does (its "alive" pipe reaches EOF); each worker asks
-  Linux to SIGKILL it when its parent dies (``PR_SET_PDEATHSIG``) and, on any system,
-  watches ``getppid()`` once a second. So ``kill -9`` of the main process leaves nothing
-  behind, and Ctrl-C reaches only the main process, which then kills its workers;
-- a Dask cluster that has had no worker, or whose scheduler has not answered, for
+- a pool worker dies with the main process: it waits in a thread for EOF on a pipe whose
+  only write end the main process holds (see :func:`_worker_init`), then kills itself;
+  the forkserver and the resource tracker exit once no worker is left. So ``kill -9`` of
+  the main process leaves nothing behind within a second. Ctrl-C reaches only the main
+  process, which then kills its workers;
+- a Dask scheduler that cannot be reached within ``lost_after`` seconds is an error, and a
+  cluster that has had no worker, or whose scheduler has not answered, for
   ``lost_after`` seconds fails every pending future with :class:`ClusterLost`, as does a
   lost scheduler connection (the client cancels its work then). The bound on noticing is
   ``lost_after`` plus about :data:`DASK_POLL` + :data:`DASK_ASK` seconds.
@@ -18,15 +19,15 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
-import ctypes
 import logging
+import math
 import multiprocessing
 import os
 import signal
-import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
+from multiprocessing.connection import Connection
 from typing import Any
 
 from .errors import CambrainError
@@ -35,7 +36,6 @@ from .errors import CambrainError
 DASK_LOST_AFTER = 30.0
 DASK_POLL = 1.0  # seconds between looks at the cluster
 DASK_ASK = 5.0  # seconds one look may wait for the scheduler
-_PR_SET_PDEATHSIG = 1
 
 
 class ClusterLost(CambrainError):
@@ -93,14 +93,19 @@ def _process_pool(workers: int) -> Iterator[cf.ProcessPoolExecutor]:
         raise CambrainError(f"--workers must be >= 1, got {workers}")
     # forkserver: no inherited pymunk/threads state, cheaper than spawn for many tasks
     ctx = multiprocessing.get_context("forkserver")
+    lifeline, keep = ctx.Pipe(duplex=False)  # only this process ever holds ``keep``
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                  initializer=_worker_init)
+                                  initializer=_worker_init, initargs=(lifeline,))
     try:
         yield pool
     except BaseException:
         _kill_pool(pool)
         raise
-    pool.shutdown(wait=True)
+    else:
+        pool.shutdown(wait=True)
+    finally:
+        keep.close()
+        lifeline.close()
 
 
 def _kill_pool(pool: cf.ProcessPoolExecutor) -> None:
@@ -115,40 +120,37 @@ def _kill_pool(pool: cf.ProcessPoolExecutor) -> None:
             process.join(timeout=5)
 
 
-def _worker_init() -> None:
-    """First thing in every pool worker: die with the parent; leave Ctrl-C to it."""
+def _worker_init(lifeline: Connection) -> None:
+    """First thing in every pool worker: die with the main process; leave Ctrl-C to it.
+
+    Neither ``PR_SET_PDEATHSIG`` nor watching ``getppid()`` can do this: a worker's parent
+    is the forkserver, and the forkserver outlives the main process for as long as any
+    worker does (each worker holds its "alive" pipe). So the worker holds the read end of
+    a pipe whose only write end is in the main process: the kernel closes that end when
+    the main process dies, however it dies, and the read returns EOF.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    parent = os.getppid()
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if os.getppid() != parent:  # it died before prctl took effect
-        os._exit(1)
-    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
-                     name="cambrain-parent-watch").start()
+    threading.Thread(target=_watch_lifeline, args=(lifeline,), daemon=True,
+                     name="cambrain-lifeline").start()
 
 
-def _watch_parent(parent: int) -> None:
-    """Where PR_SET_PDEATHSIG is missing: an orphan is adopted, so its ppid changes."""
-    while os.getppid() == parent:
-        time.sleep(1.0)
+def _watch_lifeline(lifeline: Connection) -> None:
+    with contextlib.suppress(EOFError, OSError):
+        while True:
+            lifeline.recv_bytes()  # nothing is ever sent; this waits for EOF
     os.kill(os.getpid(), signal.SIGKILL)
 
 
 # --- Dask -----------------------------------------------------------------------------------
 @contextlib.contextmanager
 def _dask_executor(address: str, lost_after: float) -> Iterator[DaskExecutor]:
+    if not 0 < lost_after < math.inf:
+        raise CambrainError(f"--dask-timeout must be > 0 seconds, got {lost_after:g}")
     from distributed import Client
 
-    if not lost_after > 0:
-        raise CambrainError(f"the Dask timeout must be > 0 seconds, got {lost_after}")
-    quiet = logging.getLogger("distributed")
-    level = quiet.level
-    quiet.setLevel(logging.CRITICAL)  # ClusterLost says it once; no reconnect chatter
-    try:
+    with _quiet("distributed"), _quiet("tornado"):  # ClusterLost says it once
         try:
-            client = Client(address, timeout="20s")
+            client = Client(address, timeout=lost_after)
         except (OSError, TimeoutError, ValueError) as exc:
             raise CambrainError(f"--dask {address}: cannot reach the scheduler: {exc}") from None
         executor = DaskExecutor(client, address, lost_after)
@@ -162,8 +164,23 @@ def _dask_executor(address: str, lost_after: float) -> Iterator[DaskExecutor]:
         finally:
             with contextlib.suppress(Exception):
                 client.close(timeout=5)
+
+
+@contextlib.contextmanager
+def _quiet(prefix: str) -> Iterator[None]:
+    """Silence the loggers ``prefix`` and ``prefix.*`` (each has a level of its own) while
+    the block runs: a lost cluster makes Dask log reconnection tracebacks. Loggers made
+    later inherit the silence from their parent."""
+    names = [prefix, *(n for n in logging.root.manager.loggerDict if n.startswith(prefix + "."))]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
     finally:
-        quiet.setLevel(level)
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
 
 
 class DaskExecutor(cf.Executor):
