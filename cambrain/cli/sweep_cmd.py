@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
-import contextlib
 import csv
 import datetime
 import itertools
@@ -188,15 +187,14 @@ def run(args: argparse.Namespace) -> int:
     rows: list[dict[str, Any] | None] = [None] * len(jobs)
     show = not args.json and sys.stderr.isatty()
     stopped = None
-    with make_executor(args.workers, args.dask) as ex, Progress(
-            TextColumn("[bold]sweep[/bold]"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), console=err_console, disable=not show) as progress:
-        bar = progress.add_task("runs", total=len(jobs))
-        try:
+    try:  # leaving the executor by an exception cancels what is queued, kills the workers
+        with make_executor(args.workers, args.dask) as ex, Progress(
+                TextColumn("[bold]sweep[/bold]"), BarColumn(), MofNCompleteColumn(),
+                TimeElapsedColumn(), console=err_console, disable=not show) as progress:
+            bar = progress.add_task("runs", total=len(jobs))
             _collect(ex, jobs, rows, lambda: progress.advance(bar))
-        except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: keep what is done
-            stopped = "terminated" if isinstance(exc, Terminated) else "interrupted"
-            _abandon(ex)
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: keep what is done
+        stopped = "terminated" if isinstance(exc, Terminated) else "interrupted"
     done = [row if row is not None else {**job.params, "seed": job.seed, "stop_reason": NOT_RUN}
             for job, row in zip(jobs, rows, strict=True)]
     _write_csv(out, done)
@@ -265,19 +263,6 @@ def _row(job: Job, future: cf.Future) -> dict[str, Any]:
     row: dict[str, Any] = {**job.params, "seed": job.seed}
     row.update((k, v) for k, v in _flat(result).items() if k not in row)
     return row
-
-
-def _abandon(ex: cf.Executor) -> None:
-    """Cancel the runs not started and end the running ones, so the sweep stops now (a
-    local pool's workers would otherwise finish their runs first)."""
-    processes = list((getattr(ex, "_processes", None) or {}).values())
-    try:
-        ex.shutdown(wait=False, cancel_futures=True)
-    except TypeError:  # a Dask ClientExecutor cancels its futures when not waiting
-        ex.shutdown(wait=False)
-    for process in processes:
-        with contextlib.suppress(Exception):
-            process.terminate()
 
 
 def _print_table(args: argparse.Namespace, keys: list[str],
