@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import threading
+
 import attrs
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from cambrain.core.executors import InlineExecutor
-from cambrain.plugins.codi.checkpoint import load_checkpoint
+from cambrain.plugins.codi.checkpoint import CheckpointError, load_checkpoint
 from cambrain.plugins.codi.evolve import Evolution, GAConfig, next_population
 
 
@@ -115,3 +119,77 @@ def test_bad_config_is_refused():
         GAConfig(population=1)
     with pytest.raises(ValueError, match="mutation_rate"):
         GAConfig(mutation_rate=2.0)
+
+
+# --- checkpoint integrity -------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished run's checkpoint (with fitness), its bytes and what it loads as."""
+    path = tmp_path_factory.mktemp("ck") / "done.npz"
+    evolve(GAConfig(population=6, generations=3, seed=2), path)
+    return path.read_bytes(), load_checkpoint(path)
+
+
+def _same(loaded, expected):
+    (a, m), (b, n) = loaded, expected
+    assert m == n and a.keys() == b.keys()
+    assert all(np.array_equal(a[k], b[k]) and a[k].dtype == b[k].dtype for k in a)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+          HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_a_damaged_checkpoint_is_refused_or_reads_back_unchanged(finished, tmp_path, data):
+    """Any one byte changed, or the file cut anywhere: a CheckpointError, never another
+    exception, and never different contents (a byte the zip reader ignores may change)."""
+    raw, expected = finished
+    at = data.draw(st.integers(0, len(raw) - 1))
+    if data.draw(st.booleans()):
+        bad = raw[:at] + bytes([raw[at] ^ data.draw(st.integers(1, 255))]) + raw[at + 1:]
+    else:
+        bad = raw[:at]
+    path = tmp_path / "bad.npz"
+    path.write_bytes(bad)
+    try:
+        loaded = load_checkpoint(path)
+    except CheckpointError as exc:
+        assert str(path) in str(exc)
+    else:
+        _same(loaded, expected)
+
+
+def test_resume_rereads_a_finished_run_and_numpy_can_still_read_it(finished, tmp_path):
+    raw, (arrays, _) = finished
+    path = tmp_path / "done.npz"
+    path.write_bytes(raw)
+    evo = Evolution.resume(MatchBytes(), path)
+    assert evo.done and np.array_equal(evo.result().fitness, arrays["fitness"])
+    with np.load(path) as data:  # format 2 is still an .npz for a quick look
+        assert np.array_equal(data["population"], arrays["population"])
+
+
+def test_only_one_of_two_racing_runs_takes_a_checkpoint_name(tmp_path):
+    """Two runs started at once on one checkpoint: the first save of each is exclusive, so
+    exactly one wins and the other is told (FileExistsError), nothing is replaced."""
+    path = tmp_path / "race.npz"
+    runs = [Evolution(MatchBytes(), GAConfig(population=4, generations=2, seed=s), path)
+            for s in (1, 2)]
+    barrier, outcome = threading.Barrier(2), {}
+
+    def start(evo):
+        barrier.wait()
+        try:
+            evo.save(exclusive=True)
+            outcome[evo.config.seed] = "won"
+        except FileExistsError:
+            outcome[evo.config.seed] = "refused"
+
+    threads = [threading.Thread(target=start, args=(evo,)) for evo in runs]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(outcome.values()) == ["refused", "won"]
+    winner = next(seed for seed, what in outcome.items() if what == "won")
+    assert load_checkpoint(path)[1]["config"]["seed"] == winner
+    assert [p.name for p in tmp_path.iterdir()] == ["race.npz"]  # no temporary file left

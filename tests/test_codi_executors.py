@@ -107,3 +107,49 @@ def test_dask_scheduler_and_worker_processes(inline_result, tmp_path):
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+# --- failures: an interrupted pool stops at once, a lost cluster says so ---------------------
+def _sleep(seconds):
+    import time as t
+
+    t.sleep(seconds)
+    return seconds
+
+
+def test_leaving_a_pool_by_an_exception_kills_its_busy_workers():
+    """Ctrl-C or SIGTERM raise in the main process: the pool must not wait a minute for
+    its running jobs, and no worker may outlive the block."""
+    import psutil
+
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt), make_executor(workers=2) as ex:
+        futures = [ex.submit(_sleep, 60) for _ in range(2)]
+        while not all(f.running() for f in futures):
+            time.sleep(0.05)
+        workers = [psutil.Process(p.pid) for p in ex._processes.values()]
+        raise KeyboardInterrupt
+    assert time.monotonic() - start < 30
+    assert workers and not any(p.is_running() and p.status() != psutil.STATUS_ZOMBIE
+                               for p in workers)
+
+
+def test_a_dask_cluster_without_workers_fails_the_pending_work():
+    """All workers gone (the cluster scaled to none): the waiting future fails with
+    ClusterLost after ``lost_after`` seconds, instead of waiting for ever."""
+    from distributed import LocalCluster
+
+    from cambrain.core.executors import ClusterLost
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster, \
+            make_executor(dask=cluster.scheduler_address, lost_after=1.0) as ex:
+        assert ex.submit(_sleep, 0).result(timeout=30) == 0
+        cluster.scale(0)
+        start = time.monotonic()
+        future = ex.submit(_sleep, 0)
+        with pytest.raises(ClusterLost, match="no workers for 1 s"):
+            future.result(timeout=30)
+        assert time.monotonic() - start < 1.0 + 1.0 + 5.0 + 5.0
+        with pytest.raises(ClusterLost):
+            ex.submit(_sleep, 0)  # and it stays lost
