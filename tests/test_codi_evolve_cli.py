@@ -117,3 +117,15 @@ def test_resume_refuses_a_checkpoint_from_another_training_arena(uninterrupted, 
                         attrs.evolve(tasks.TRAINING_ARENA, obstacles=()))
     with pytest.raises(ValueError, match=r"task parameters arena_sha = '\w+' \(given: '\w+'\)$"):
         Evolution.resume(task, ckpt)
+
+
+def test_a_second_run_does_not_overwrite_the_first(uninterrupted):
+    """The same command again: refused, naming --resume and --force; nothing is touched."""
+    cwd, _ = uninterrupted
+    files = [cwd / "runs" / "avoid_obstacle-seed4.ckpt.npz", cwd / "full.json"]
+    before = [f.read_bytes() for f in files]
+    out = evolve("--out", "full.json", "--json", cwd=cwd)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert "avoid_obstacle-seed4.ckpt.npz exists" in out.stderr, out.stderr
+    assert "--resume" in out.stderr and "--force" in out.stderr
+    assert [f.read_bytes() for f in files] == before

@@ -229,3 +229,11 @@ def test_a_dask_run_that_loses_its_cluster_says_so_and_can_resume(lose, uninterr
     out = cli("evolve", "avoid_obstacle", "--resume", str(ckpt), "--json", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["best_per_generation"] == uninterrupted["best_per_generation"]
+
+
+def test_a_scheduler_that_is_not_there_leaves_nothing_in_the_way(tmp_path):
+    """A run that cannot start writes no checkpoint, so the retry is not refused."""
+    out = cli("evolve", *SHORT, "--dask", "tcp://127.0.0.1:9", "--dask-timeout", "1",
+              cwd=tmp_path, timeout=60)
+    assert out.returncode == 2 and "cannot reach the scheduler" in out.stderr, out.stderr
+    assert not list(tmp_path.rglob("*.npz"))
