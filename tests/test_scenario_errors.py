@@ -253,6 +253,11 @@ def test_override_values_and_keys_are_held_to_the_depth_limit():
     assert parse_override("a.b=[[1]]") == ("a.b", [[1]])
 
 
+def test_an_override_value_is_one_value():
+    """Text that parses as more than ``v = ...`` is a string, not more keys."""
+    assert parse_override('a.b=1\n[arbiter]\nkind = "x"') == ("a.b", '1\n[arbiter]\nkind = "x"')
+
+
 def test_integers_must_be_64_bit(simple_raw):
     with pytest.raises(ScenarioError, match="expected a 64-bit integer") as e:
         parse_scenario(with_change(simple_raw, "backend.seedling", 2**63))
@@ -309,6 +314,7 @@ def test_a_start_inside_an_obstacle_is_refused_at_check_not_at_step_0(simple_raw
     ("scenario.dt", 1.0, 1.01),
     ("scenario.dt", 0.001, 0.0009),
     ("arena.lamps", [{"at": [5, 5], "reach": 1e7}], [{"at": [5, 5], "reach": 1.1e7}]),
+    ("arena.lamps", [{"at": [5, 5], "reach": 1}], [{"at": [5, 5], "reach": 5e-324}]),
     ("behaviors.going_straight.gain", 1e6, 1e6 + 1),
     ("behaviors.going_straight.priority", -1e9, -2e9),
     ("arbiter.pi", 1e12, 1.5e12),

@@ -6,7 +6,7 @@ keys deleted, values of other types, huge, NaN, negative and deeply nested value
 keys and kinds; the file's text cut, spliced with bytes or nested 5,000 deep) and calls the
 real CLI in-process. The bar: exit 0, or exit 2 with one to three lines starting
 ``error:`` and no traceback; and a file that passes ``check`` runs 5 steps with exit 0 and
-prints JSON without NaN or Infinity.
+prints JSON without NaN or Infinity; numpy's RuntimeWarnings (overflow, NaN) are errors.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import json
 import math
 import tempfile
 import tomllib
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -170,8 +171,12 @@ def broken_text(draw: st.DrawFn) -> bytes:
 
 
 def answer(argv: list[str], capsys) -> tuple[int, str, str]:
+    """The CLI's exit status, stdout and stderr; a numeric RuntimeWarning (overflow,
+    division by zero, NaN) is an error, not a line printed past the bar."""
     try:
-        code = main(argv)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            code = main(argv)
     except SystemExit as exc:  # argparse
         code = exc.code
     out, err = capsys.readouterr()

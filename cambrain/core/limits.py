@@ -31,8 +31,8 @@ MAX_STEPS = 100_000_000
 ARENA_SIZE = (100.0, 1e6)
 #: mm: the smallest width, height or radius of an obstacle or region
 MIN_SHAPE = 1.0
-#: mm: the largest lamp reach (ten times the largest room)
-MAX_REACH = 1e7
+#: mm: a lamp's reach (the light model divides by it; at most ten times the largest room)
+REACH = (1.0, 1e7)
 #: s per control step (1 ms to 1 s; at the Khepera's top speed the physics substeps keep
 #: a robot from passing through a wall only up to about 1 s)
 DT = (1e-3, 1.0)

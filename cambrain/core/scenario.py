@@ -28,9 +28,9 @@ from .limits import (
     MAX_FILE_BYTES,
     MAX_GAIN,
     MAX_PRIORITY,
-    MAX_REACH,
     MAX_STEPS,
     MIN_SHAPE,
+    REACH,
     InputRefused,
     check_text_depth,
     decode_text,
@@ -144,11 +144,12 @@ def read_toml(path: Path) -> dict[str, Any]:
     return raw
 
 
-def _loads(text: str, file: str | None = None, what: str = "TOML syntax error") -> dict:
+def _loads(text: str, file: str | None = None) -> dict:
+    """``tomllib.loads``; whatever it raises becomes one ScenarioError."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{what}: {exc}", file=file) from None
+        raise ScenarioError(f"TOML syntax error: {exc}", file=file) from None
     except RecursionError:  # a construct the depth scan does not see; never a traceback
         raise ScenarioError(f"nested too deeply: the limit is {MAX_DEPTH} levels",
                             file=file) from None
@@ -206,7 +207,9 @@ def parse_override(item: str) -> tuple[str, Any]:
     except InputRefused as exc:
         raise ScenarioError(f"override value {exc}", key=key) from None
     try:
-        value = _loads(f"v = {text}")["v"]
+        document = _loads(f"v = {text}")
+        # one value only: 'x=1\n[scenario]...' is text, not a way to set other keys
+        value = document["v"] if len(document) == 1 else text
     except ScenarioError as exc:
         if not exc.detail.startswith("TOML syntax error"):
             raise ScenarioError(exc.detail, key=key) from None
@@ -343,7 +346,7 @@ def _parse_arena(t: Table) -> Arena:
         if not (0 <= x <= width and 0 <= y <= height):
             raise ScenarioError(f"lamp at [{x:g}, {y:g}] is outside the arena (x 0..{width:g}, "
                                 f"y 0..{height:g})", key=lt.key("at"))
-        reach = lt.number("reach", 250.0, min=0.0, min_exclusive=True, max=MAX_REACH)
+        reach = lt.number("reach", 250.0, min=REACH[0], max=REACH[1])
         lt.finish()
         lamps.append(Lamp(x, y, reach))
     regions_t = t.table("regions", {})

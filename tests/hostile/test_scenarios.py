@@ -233,6 +233,8 @@ SET_ABUSE = [
              expect=("scenario.name", "1-64")),
     set_case("--set an unknown arbiter kind", "arbiter.kind=telepathy",
              expect=("arbiter.kind", "known kinds")),
+    set_case("--set value smuggling a second table", 'scenario.seed=1\n[arbiter]\nkind = "x"',
+             expect=("scenario.seed", "expected an integer, got string")),
     set_case("--set integer beyond 64 bits", "scenario.seed=1" + "0" * 30,
              expect=("scenario.seed", "64-bit")),
 ]
