@@ -50,16 +50,18 @@ def ir_against_wall(model: str, distances: np.ndarray) -> np.ndarray:
     return np.zeros(len(distances)) if raw is None else raw[:, FRONT]
 
 
-def light_from_lamp(reach: float, distances: np.ndarray, angle_deg: float) -> np.ndarray:
+def light_from_lamp(reach: float, distances: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
     """Noise-free light reading of the front sensor, the lamp ``distances`` mm from the
-    sensor at ``angle_deg`` off its axis (lower = brighter)."""
+    sensor at ``angles_deg`` off its axis (lower = brighter); the two broadcast."""
     lamp = np.array([5000.0, 5000.0])
     sensing = Sensing(WorldArrays.from_arena(Arena(1e4, 1e4, lamps=(Lamp(*lamp, reach),))))
     pos, axis = _front_sensor()
-    a = axis + np.radians(angle_deg)
-    xy = lamp - pos - distances[:, None] * np.array([np.cos(a), np.sin(a)])[None, :]
-    raw, _ = sensing.light_raw(np.column_stack([xy, np.zeros(len(distances))]))
-    return np.full(len(distances), 500.0) if raw is None else raw[:, FRONT]
+    d, a = np.broadcast_arrays(np.asarray(distances, float),
+                               axis + np.radians(np.asarray(angles_deg, float)))
+    x = lamp[0] - pos[0] - d.ravel() * np.cos(a.ravel())
+    y = lamp[1] - pos[1] - d.ravel() * np.sin(a.ravel())
+    raw, _ = sensing.light_raw(np.column_stack([x, y, np.zeros(d.size)]))
+    return (np.full(d.size, 500.0) if raw is None else raw[:, FRONT]).reshape(d.shape)
 
 
 def scenario_reach() -> float:
@@ -138,8 +140,7 @@ def readings_figure() -> Figure:
     angles = np.linspace(-90.0, 90.0, 361)
     for reach, style in zip(reaches, ("-", "--"), strict=True):
         for k, dist in enumerate((50.0, 150.0)):
-            values = [light_from_lamp(reach, np.array([dist]), a)[0] for a in angles]
-            angle_ax.plot(angles, values, style, color=f"C{k + 3}",
+            angle_ax.plot(angles, light_from_lamp(reach, dist, angles), style, color=f"C{k + 3}",
                           label=f"reach {reach:g} mm, lamp {dist:g} mm away")
     angle_ax.set_xlabel("angle of the lamp off sensor 2's axis (deg, + = left)")
     angle_ax.set_ylabel("light reading")
