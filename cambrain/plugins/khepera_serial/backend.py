@@ -22,7 +22,8 @@ Stopping: the port is opened at ``reset`` (so ``cambrain check`` talks to the ro
 and ``close()`` sends ``D,0,0``. ``close`` runs when a run finishes (the plugin's
 ``cambrain_run_finished`` hook), at interpreter exit (``atexit``), and after SIGTERM, which
 is turned into an interrupt (:class:`Terminated`, a ``KeyboardInterrupt``) so that the run
-loop keeps the steps done, as for Ctrl-C. While ``close`` sends ``D,0,0``, Ctrl-C is held off.
+loop keeps the steps done, as for Ctrl-C; only if nothing else (the ``cambrain`` CLI) handles
+SIGTERM already. While ``close`` sends ``D,0,0``, Ctrl-C is held off.
 """
 
 from __future__ import annotations
@@ -55,8 +56,11 @@ BAUD_RATES = (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200)
 KHEPERA_MAX_SPEED = 80.0  # mm/s: Khepera I, +-10 units (as the simulator's robot)
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, as an interrupt: the run loop ends the run as for Ctrl-C and keeps its steps."""
+try:  # the core's, where it has one: the run loop then reports "terminated"
+    from cambrain.core.run import Terminated  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - older core
+    class Terminated(KeyboardInterrupt):  # type: ignore[no-redef]
+        """SIGTERM as an interrupt: the run loop ends the run as for Ctrl-C, keeping its steps."""
 
 
 def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
@@ -272,7 +276,7 @@ class KheperaSerialBackend:
     def _install_guards(self) -> None:
         atexit.register(self.close)
         if threading.current_thread() is threading.main_thread() \
-                and signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+                and signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
             self._old_sigterm = signal.signal(signal.SIGTERM, _on_sigterm)
 
     def _uninstall_guards(self) -> None:
