@@ -40,6 +40,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "cambrain.plugins.arbiters",
     "cambrain.plugins.masm",
     "cambrain.plugins.khepera",
+    "cambrain.plugins.khepera_serial",
     "cambrain.plugins.codi",
     "cambrain.plugins.rerun",
 )
