@@ -6,6 +6,7 @@ import copy
 import json
 import math
 import os
+import time
 
 import pytest
 
@@ -231,6 +232,15 @@ def test_deep_nesting_is_refused_before_tomllib_recurses(tmp_path):
     with pytest.raises(ScenarioError) as e:
         load_scenario(p)
     assert "deep.toml" in str(e.value) and "5000 deep; the limit is 32" in str(e.value)
+
+
+@pytest.mark.parametrize("unit", ['"\\', "'", '"', '"""\\', "'''x", "#[", "[{"])
+def test_the_depth_scan_is_linear_on_a_megabyte_of_unclosed_strings(unit):
+    """Every scanned character is consumed once (a quadratic scan took half an hour)."""
+    text = unit * (limits.MAX_FILE_BYTES // len(unit))
+    start = time.monotonic()
+    limits.nesting_depth(text)
+    assert time.monotonic() - start < 5.0
 
 
 def test_nesting_at_the_limit_is_read(tmp_path):

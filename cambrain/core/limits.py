@@ -122,16 +122,17 @@ def decode_text(data: bytes) -> str:
                            f"{exc.start} (line {line})") from None
 
 
-# Strings and comments are skipped whole (an unterminated one runs to the end of its line,
-# or of the text for a multi-line string), so every character is looked at once.
+# Strings and comments are skipped whole. Every alternative matches whatever it has
+# scanned (an unterminated string ends where its body does: at its line's end, or the
+# text's for a multi-line string), so each character is looked at once: linear time.
 _TOKENS = re.compile(r'''
-    """(?:[^"\\]|\\.|"(?!""))*+(?:"""|\Z)
-  | \'\'\'(?:[^']|'(?!''))*+(?:\'\'\'|\Z)
-  | "(?:[^"\\\n]|\\[^\n])*+(?:"|$)
-  | '[^'\n]*+(?:'|$)
+    """(?:[^"\\]|\\.|"(?!""))*+(?:""")?
+  | \'\'\'(?:[^']|'(?!''))*+(?:\'\'\')?
+  | "(?:[^"\\\n]|\\[^\n])*+"?
+  | '[^'\n]*+'?
   | \#[^\n]*+
   | [\[\]{}]
-''', re.VERBOSE | re.DOTALL | re.MULTILINE)
+''', re.VERBOSE | re.DOTALL)
 
 
 def nesting_depth(text: str) -> int:

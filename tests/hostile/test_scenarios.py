@@ -122,6 +122,8 @@ NESTING = [
               "limit is 32"),
     file_case("brackets in strings do not count as nesting, unclosed ones still refused",
               appended('[extra]\nv = "' + "[" * DEEP + '"\nw = ' + "[" * 40), "limit is 32"),
+    file_case("a megabyte of unclosed escaped quotes", '"\\' * (limits.MAX_FILE_BYTES // 2 - 10),
+              "TOML syntax error"),
     set_case("--set value nested 5,000 deep", f"arena.size={'[' * DEEP}{']' * DEEP}",
              expect=("arena.size", "limit is 32")),
     set_case("--set key of 5,000 parts", ".".join("a" * DEEP) + "=1",
