@@ -240,7 +240,14 @@ def test_the_depth_scan_is_linear_on_a_megabyte_of_unclosed_strings(unit):
     text = unit * (limits.MAX_FILE_BYTES // len(unit))
     start = time.monotonic()
     limits.nesting_depth(text)
-    assert time.monotonic() - start < 5.0
+    limits.nesting_depth(text, toml=False)
+    assert time.monotonic() - start < 10.0
+
+
+def test_json_nesting_counts_brackets_only():
+    assert limits.nesting_depth('[[{"a.b": [1.5]}]]', toml=False) == 4
+    assert limits.nesting_depth("[[[1]]]", toml=False) == 3
+    assert limits.nesting_depth("[[[1]]]") == 0  # in TOML a line starting '[' is a header
 
 
 def test_nesting_at_the_limit_is_read(tmp_path):
@@ -258,7 +265,7 @@ def test_override_values_and_keys_are_held_to_the_depth_limit():
     assert e.value.key == "a.b"
     with pytest.raises(ScenarioError, match="override key has 40 parts; the limit is 32"):
         parse_override(".".join("k" * 40) + "=1")
-    with pytest.raises(ScenarioError, match="nested 33 deep"):
+    with pytest.raises(ScenarioError, match="41 deep; the limit is 32"):  # a.b {k1..k39}
         parse_override("a.b={" + ".".join("k" * 40) + " = 1}")
     assert parse_override("a.b=[[1]]") == ("a.b", [[1]])
 

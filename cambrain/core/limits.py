@@ -131,30 +131,55 @@ _TOKENS = re.compile(r'''
   | "(?:[^"\\\n]|\\[^\n])*+"?
   | '[^'\n]*+'?
   | \#[^\n]*+
-  | [\[\]{}]
+  | [\[\]{}.=,\n]
 ''', re.VERBOSE | re.DOTALL)
 
 
-def nesting_depth(text: str) -> int:
-    """The deepest nesting of brackets and braces in TOML (or JSON) text, outside strings
-    and comments: what a recursive parser would recurse on."""
-    depth = deepest = 0
+def nesting_depth(text: str, toml: bool = True) -> int:
+    """How deep TOML text nests, outside strings and comments: arrays, inline tables and
+    the parts of dotted keys (``a.b.c = [1]`` is 3 deep), which is what tomllib recurses
+    on, or spends quadratic time on. Exact for ``key = value`` lines; a table header's
+    own depth is not added to the keys below it (the parsed document is checked for
+    that). With ``toml=False`` (JSON), only brackets and braces count."""
+    levels: list[int] = []  # the document level of each open array or inline table
+    braces: list[bool] = []  # whether each is an inline table
+    key, dots, deepest = True, 0, 0  # reading a key; its dots so far
     for match in _TOKENS.finditer(text):
         token = match.group()
-        if token in "[{":
-            depth += 1
-            deepest = max(deepest, depth)
-        elif token in "]}":
-            depth = max(depth - 1, 0)
+        if token == "\n":
+            if not levels:
+                key, dots = True, 0
+        elif token == ".":
+            if key and toml:
+                dots += 1
+                deepest = max(deepest, (levels[-1] if levels else 0) + dots)
+        elif token == "=":
+            key = False
+        elif token == ",":
+            if braces and braces[-1]:
+                key, dots = True, 0
+        elif token in "[{":
+            if token == "[" and key and not levels and toml:  # a table header
+                continue
+            levels.append((levels[-1] if levels else 0) + dots + 1)
+            braces.append(token == "{")
+            deepest = max(deepest, levels[-1])
+            key, dots = token == "{", 0
+        elif token in "]}" and levels:
+            levels.pop()
+            braces.pop()
+            key, dots = False, 0
     return deepest
 
 
-def check_text_depth(text: str, limit: int = MAX_DEPTH, offset: int = 0) -> None:
-    """Refuse text nested deeper than ``limit`` before a recursive parser sees it;
-    ``offset`` is how deep the text sits in its document (an override's key parts)."""
-    depth = nesting_depth(text) + offset
+def check_text_depth(text: str, limit: int = MAX_DEPTH, offset: int = 0,
+                     toml: bool = True) -> None:
+    """Refuse text nested deeper than ``limit`` before a parser recurses on it; ``offset``
+    is how deep the text sits in its document (an override's key parts)."""
+    depth = nesting_depth(text, toml) + offset
     if depth > limit:
-        raise InputRefused(f"nests arrays or tables {depth} deep; the limit is {limit}")
+        raise InputRefused(f"nests arrays, tables or dotted keys {depth} deep; the limit is "
+                           f"{limit}")
 
 
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]{1,64}")

@@ -202,12 +202,13 @@ def parse_override(item: str) -> tuple[str, Any]:
     if len(text) > MAX_FILE_BYTES:
         raise ScenarioError(f"override value is {len(text):,} characters; the limit is "
                             f"{MAX_FILE_BYTES:,}", key=key)
+    line = f"v = {text}"
     try:
-        check_text_depth(text, MAX_DEPTH, offset=len(parts) - 1)
+        check_text_depth(line, MAX_DEPTH, offset=len(parts) - 1)
     except InputRefused as exc:
         raise ScenarioError(f"override value {exc}", key=key) from None
     try:
-        document = _loads(f"v = {text}")
+        document = _loads(line)
         # one value only: 'x=1\n[scenario]...' is text, not a way to set other keys
         value = document["v"] if len(document) == 1 else text
     except ScenarioError as exc:

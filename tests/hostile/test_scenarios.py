@@ -117,9 +117,14 @@ NESTING = [
     file_case("inline tables nested 5,000 deep",
               appended("[extra]\nv = " + "{a = " * DEEP + "1" + "}" * DEEP), "limit is 32"),
     file_case("a dotted key of 5,000 parts", appended("[extra]\n" + ".".join("a" * DEEP)
-                                                       + " = 1"), "nested 33 deep"),
+                                                       + " = 1"), "4999 deep", "limit is 32"),
     file_case("a table header of 5,000 parts", appended("[" + ".".join("a" * DEEP) + "]"),
               "limit is 32"),
+    file_case("a megabyte-long dotted key (tomllib is quadratic in its parts)",
+              appended("[extra]\n" + ".".join("a" * (limits.MAX_FILE_BYTES // 2 - 2000))
+                       + " = 1"), "limit is 32"),
+    file_case("a table header of 33 parts", appended("[" + ".".join("a" * 33) + "]"),
+              "nested 33 deep", "limit is 32"),
     file_case("brackets in strings do not count as nesting, unclosed ones still refused",
               appended('[extra]\nv = "' + "[" * DEEP + '"\nw = ' + "[" * 40), "limit is 32"),
     file_case("a megabyte of unclosed escaped quotes", '"\\' * (limits.MAX_FILE_BYTES // 2 - 10),
