@@ -3,12 +3,14 @@
 Building finds what every factory refuses; the dry step finds what only a live component
 can: a sensor on a reading it cannot compute, a module whose first command is beyond the
 robot, an arbiter that cannot decide. So what passes ``check`` does not fail at step 0 of
-``run``. The dry step uses throwaway components and calls no observer hooks.
+``run``. The dry step uses throwaway components, calls no observer hooks and never
+drives the wheels (see :func:`dry_step`).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 from collections.abc import Callable
 from typing import Any
 
@@ -17,6 +19,7 @@ from rich.markup import escape
 
 from cambrain.core import CambrainError, ScenarioError, build, default_registry, load_scenario
 from cambrain.core.run import Run, StepFailure, check_command
+from cambrain.core.types import MotorCommand
 
 from .output import console, print_json
 
@@ -60,24 +63,37 @@ def run(args: argparse.Namespace) -> int:
 def dry_step(built: Run) -> None:
     """Step 0 of ``Run.run`` on the built components, plus what it may not reach: every
     behaviour acts once on the first percept (not only the one the arbiter picks), then
-    everything is reset again, the arbiter decides, the backend drives one step and the
-    sensors and goals are read on its percept. Raises :class:`StepFailure` naming what
-    failed."""
+    everything is reset again and the arbiter decides; its command is checked, the
+    backend steps once with both wheels stopped (a robot on a serial port must not drive
+    off during ``check``) and the sensors and goals are read on that percept. A backend
+    with ``close()`` is closed after. Raises :class:`StepFailure` naming what failed."""
     sc = built.scenario
-    percept = _guard(f"backend '{sc.backend.kind}'", "reset", built.backend.reset, sc.seed)
-    _reset(built)
-    situation = built.situation(0, percept)
-    for behavior in built.behaviors:
-        what = f"behaviour '{behavior.name}'"
-        command = _guard(what, "step 0", behavior.module.act, percept)
-        check_command(what, 0, command, built.max_speed)
-    _reset(built)  # as run starts: the probe above must not count as a first act
-    what = f"arbiter '{sc.arbiter.kind}'"
-    decision = _guard(what, "step 0", built.arbiter.decide, situation, built.behaviors)
-    check_command(what, 0, decision.command, built.max_speed)
-    percept = _guard(f"backend '{sc.backend.kind}'", "step 0", built.backend.step,
-                     decision.command)
-    built.situation(1, percept)
+    backend = f"backend '{sc.backend.kind}'"
+    try:
+        percept = _guard(backend, "reset", built.backend.reset, sc.seed)
+        _reset(built)
+        situation = built.situation(0, percept)
+        for behavior in built.behaviors:
+            what = f"behaviour '{behavior.name}'"
+            command = _guard(what, "step 0", behavior.module.act, percept)
+            check_command(what, 0, command, built.max_speed)
+        _reset(built)  # as run starts: the probe above must not count as a first act
+        what = f"arbiter '{sc.arbiter.kind}'"
+        decision = _guard(what, "step 0", built.arbiter.decide, situation, built.behaviors)
+        check_command(what, 0, decision.command, built.max_speed)
+        percept = _guard(backend, "step 0", built.backend.step, MotorCommand.stop())
+        built.situation(1, percept)
+    except BaseException:
+        with contextlib.suppress(Exception):  # the first failure is the one to report
+            _close(built)
+        raise
+    _guard(backend, "close", _close, built)
+
+
+def _close(built: Run) -> None:
+    close = getattr(built.backend, "close", None)
+    if callable(close):
+        close()
 
 
 def _reset(built: Run) -> None:
