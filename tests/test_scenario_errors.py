@@ -442,3 +442,32 @@ def _inline(value):
     if isinstance(value, list):
         return "[" + ", ".join(_inline(v) for v in value) + "]"
     return json.dumps(value)
+
+
+def test_check_never_drives_the_wheels_and_closes_the_backend():
+    """A robot on a serial port must not move during ``check``, and its port is closed."""
+    from cambrain.cli.check_cmd import dry_step
+    from cambrain.core import MotorCommand, Registry, hookimpl
+    from tests.plugin_fixtures import PointRobot, point_scenario_raw
+
+    log = []
+
+    class ClosingPoint(PointRobot):
+        def step(self, command):
+            log.append(command)
+            return super().step(command)
+
+        def close(self):
+            log.append("closed")
+
+    class Plugin:
+        @hookimpl
+        def cambrain_register_backends(self, register):
+            register("closing_point", ClosingPoint)
+
+    registry = Registry()
+    registry.add(Plugin(), "closing_point")
+    raw = point_scenario_raw()
+    raw["backend"]["kind"] = "closing_point"
+    dry_step(build(parse_scenario(raw), registry))
+    assert log == [MotorCommand(0.0, 0.0), "closed"]
