@@ -14,8 +14,6 @@ import argparse
 import re
 import signal
 import sys
-import traceback
-from collections.abc import Sequence
 from typing import Any, TextIO
 
 from cambrain.core import CambrainError, ScenarioError, default_registry, load_scenario
@@ -151,24 +149,5 @@ def _announce(where: str, scenario: Any, args: argparse.Namespace) -> None:
           f"{speed}", flush=True)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m cambrain.cli.emulate_cmd ...``: the subcommand on its own, with the CLI's
-    error handling (until it is listed among the ``cambrain`` commands)."""
-    p = argparse.ArgumentParser(prog="cambrain")
-    p.add_argument("--debug", action="store_true")
-    sub = p.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = p.parse_args(["emulate", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return int(args.func(args) or 0)
-    except (CambrainError, OSError) as exc:
-        if args.debug:
-            traceback.print_exc()
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-
-
 __all__ = ["add_parser", "run"]
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

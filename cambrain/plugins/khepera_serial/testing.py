@@ -68,7 +68,7 @@ class Emulator:
 
 
 def emulator_argv(scenario: str | Path, *options: str) -> list[str]:
-    return [sys.executable, "-m", "cambrain.cli.emulate_cmd", str(scenario), *options]
+    return [sys.executable, "-m", "cambrain.cli", "emulate", str(scenario), *options]
 
 
 def start_emulator(scenario: str | Path, options: Sequence[str] = ("--listen",
