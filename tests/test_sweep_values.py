@@ -56,7 +56,7 @@ def test_a_key_given_twice_is_refused():
 
 toml_values = st.recursive(
     st.booleans() | st.integers(-2**63, 2**63 - 1)
-    | st.floats() | st.text(),
+    | st.floats(allow_nan=False, allow_infinity=False) | st.text(),
     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(), inner, max_size=3),
     max_leaves=8)
 
@@ -75,3 +75,12 @@ def same(a, b):
 @given(toml_values)
 def test_toml_text_round_trips_through_the_override_parser(value):
     assert same(parse_override(f"k={toml_text(value)}")[1], value)
+
+
+@pytest.mark.parametrize("text", ["nan", "inf", "-inf", "[1.0, nan]"])
+def test_a_value_that_is_not_finite_is_refused(text):
+    """The override parser refuses NaN and infinities (they cannot last through a run)."""
+    from cambrain.core import ScenarioError
+
+    with pytest.raises(ScenarioError, match="finite"):
+        parse_override(f"k={text}")

@@ -30,7 +30,9 @@ from cambrain.core import (
 )
 from cambrain.core.atomic import atomic_open
 from cambrain.core.executors import InlineExecutor, make_executor
+from cambrain.core.limits import InputRefused, check_text_depth
 from cambrain.core.run import Terminated
+from cambrain.core.tables import show
 
 from .output import check_writable, console, err_console, print_json
 
@@ -102,6 +104,10 @@ def parse_grid(items: list[str]) -> list[tuple[str, list[tuple[str, str]]]]:
                                 f"--set")
         if key == "scenario.seed":
             raise CambrainError(_SEED_MESSAGE.format(item=item))
+        try:
+            check_text_depth(f"v = [{text}]", offset=len(key.split(".")) - 1)
+        except InputRefused as exc:
+            raise CambrainError(f"--set {show(key)}: the value {exc}") from None
         try:
             parsed = tomllib.loads(f"v = [{text}]")["v"]
         except tomllib.TOMLDecodeError:

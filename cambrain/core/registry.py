@@ -33,6 +33,7 @@ import pluggy
 
 from . import hookspecs
 from .errors import PluginError
+from .tables import show
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
     "cambrain.plugins.propositions",
@@ -330,7 +331,7 @@ class Registry:
         for conflict in self.conflicts:
             if (conflict.category, conflict.kind) == (category, kind):
                 return str(conflict)
-        message = (f"unknown {category[:-1]} kind '{kind}' "
+        message = (f"unknown {category[:-1]} kind {show(kind)} "
                    f"(known kinds: {', '.join(self.known(category)) or 'none'})")
         return message + self._failure_note(str(kind))
 

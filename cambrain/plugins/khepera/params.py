@@ -62,6 +62,28 @@ def positive(name: str, value: Any) -> float:
     return value
 
 
+def bounded(name: str, value: Any, low: float, high: float, unit: str) -> float:
+    """A finite number in (low, high]: lengths and speeds the physics stays sound with."""
+    value = positive(name, value)
+    if not low < value <= high:
+        raise ValueError(f"{name} must be in ({low:g}, {high:g}] {unit}, got {value:g}")
+    return value
+
+
+#: the most a robot may travel in one physics substep (mm): well under its radius, so that
+#: it can never step through a wall or an obstacle's edge between two contact checks
+MAX_TRAVEL_PER_SUBSTEP = 5.0
+
+
+def check_travel(max_speed: float, dt: float, n_substeps: int) -> None:
+    travel = max_speed * dt / n_substeps
+    if travel > MAX_TRAVEL_PER_SUBSTEP:
+        raise ValueError(f"max_speed {max_speed:g} mm/s x dt {dt:g} s in {n_substeps} substeps "
+                         f"moves {travel:.1f} mm per substep; at most {MAX_TRAVEL_PER_SUBSTEP:g} "
+                         f"mm keeps the robot from passing through walls (lower max_speed or "
+                         f"scenario.dt, or raise substeps, at most 100)")
+
+
 def substeps(value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 100:
         raise ValueError(f"substeps must be an integer in 1..100, got {value!r}")

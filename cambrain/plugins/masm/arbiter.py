@@ -21,6 +21,9 @@ from cambrain.core import Behavior, Decision, MotorCommand, Situation
 from .network import MaesNetwork
 from .params import MasmParameters
 
+#: the most MASM cycles one control step may run, so that one decision stays bounded
+MAX_CYCLES = 1000
+
 
 class MasmArbiter:
     """Maes's Action Selection Mechanism as a cambrain arbiter."""
@@ -30,8 +33,10 @@ class MasmArbiter:
                  decay: float = 0.9) -> None:
         self.params = MasmParameters(pi=pi, theta=theta, phi=phi, gamma=gamma, delta=delta,
                                      decay=decay)
-        if isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or max_cycles < 1:
-            raise ValueError(f"max_cycles must be an integer >= 1, got {max_cycles!r}")
+        if (isinstance(max_cycles, bool) or not isinstance(max_cycles, int)
+                or not 1 <= max_cycles <= MAX_CYCLES):
+            raise ValueError(f"max_cycles must be an integer in 1..{MAX_CYCLES} (cycles per "
+                             f"control step), got {max_cycles!r}")
         self.max_cycles = max_cycles
         self.network: MaesNetwork | None = None
         self._names: tuple[str, ...] = ()
