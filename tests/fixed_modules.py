@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from cambrain.core import MotorCommand, Percept
 
-PERCEPT = Percept(ir=[0] * 8, light=[500] * 8, battery=1.0, battery_max=1.0)
+PERCEPT = Percept({"ir": [0] * 8, "light": [500] * 8}, battery=1.0, battery_max=1.0)
 
 
 class Fixed:

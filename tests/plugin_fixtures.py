@@ -11,7 +11,22 @@ import math
 import attrs
 import numpy as np
 
-from cambrain.core import MotorCommand, Percept, Pose, hookimpl
+from cambrain.core import (
+    Action,
+    BackendSpec,
+    Fact,
+    GeometryKey,
+    MotorCommand,
+    Percept,
+    Pose,
+    Reading,
+    hookimpl,
+)
+
+#: The point robot's ring: 8 sensors on a 20 mm circle, pointing outwards.
+RING_DEG = np.array([90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 170.0, -170.0])
+RING = np.column_stack([20 * np.cos(np.radians(RING_DEG)), 20 * np.sin(np.radians(RING_DEG)),
+                        RING_DEG])
 
 
 @attrs.define
@@ -25,6 +40,20 @@ class PointRobot:
     pose: list = attrs.field(factory=lambda: [0.0, 0.0, 0.0])
     battery: float = 0.0
     t: float = 0.0
+
+    def spec(self) -> BackendSpec:
+        return BackendSpec(
+            readings=(Reading("ir", (8,), 0, 1023, dtype="int64", unit="adc", poses=RING,
+                              reach=30.0),
+                      Reading("light", (8,), 50, 500, dtype="int64", salient="low",
+                              poses=RING)),
+            action=Action(self.max_speed),
+            facts=(Fact("collided", "flag", "never: no physics", counts="collisions"),
+                   Fact("distance_to_light", "mm", "always 1e9"),
+                   Fact("recharged", "battery", "always 0", counts="recharges"),
+                   *(Fact(f"in_{n}", "flag", "inside the region")
+                     for n in self.arena.regions)),
+            geometry=(GeometryKey("width", "mm"), GeometryKey("height", "mm")))
 
     def reset(self, seed: int) -> Percept:
         self.pose = [self.robot.x, self.robot.y, self.robot.heading]
@@ -54,8 +83,7 @@ class PointRobot:
     def _percept(self, recharged: float) -> Percept:
         x, y, h = self.pose
         wall = min(x, y, self.arena.width - x, self.arena.height - y)
-        ir = np.full(8, 1023 if wall < 30 else 0)
-        return Percept(ir=ir, light=np.full(8, 500), battery=self.battery,
+        return Percept(self._readings(x, y, wall), battery=self.battery,
                        battery_max=self.robot.battery.max,
                        info={"collided": 0.0, "distance_to_light": 1e9, "recharged": recharged,
                              **{f"in_{n}": float(s.contains(x, y))
@@ -63,10 +91,29 @@ class PointRobot:
                        pose=Pose(x, y, h), time=self.t)
 
 
+    def _readings(self, x: float, y: float, wall: float) -> dict:
+        return {"ir": np.full(8, 1023 if wall < 30 else 0), "light": np.full(8, 500)}
+
+
+@attrs.define
+class SonarPointRobot(PointRobot):
+    """The point robot with one more reading, ``sonar`` (distance to the nearest wall, mm):
+    the only code that adds it; propositions and the rerun log see it through the spec."""
+
+    def spec(self) -> BackendSpec:
+        base = super().spec()
+        sonar = Reading("sonar", (1,), 0.0, 2000.0, unit="mm", salient="low")
+        return attrs.evolve(base, readings=(*base.readings, sonar))
+
+    def _readings(self, x: float, y: float, wall: float) -> dict:
+        return {**super()._readings(x, y, wall), "sonar": np.array([min(wall, 2000.0)])}
+
+
 class PointRobotPlugin:
     @hookimpl
     def cambrain_register_backends(self, register):
         register("point", PointRobot)
+        register("sonar-point", SonarPointRobot)
 
 
 def point_scenario_raw(steps: int = 100, battery: float = 1000.0) -> dict:

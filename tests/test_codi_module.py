@@ -34,7 +34,7 @@ def context(base_dir: Path) -> BuildContext:
 
 
 def percept(ir=0, light=500) -> Percept:
-    return Percept(ir=np.full(8, ir), light=np.full(8, light), battery=10, battery_max=10)
+    return Percept({"ir": np.full(8, ir), "light": np.full(8, light)}, battery=10, battery_max=10)
 
 
 def test_deterministic_rate_coding_counts_and_carries_phase():

@@ -105,15 +105,15 @@ def _backend(obstacles=(), lamps=()) -> KheperaBackend:
 
 @pytest.mark.parametrize("index", range(N_SENSORS))
 def test_percept_index_is_the_sensor_at_the_documented_pose(index):
-    """An obstacle (a lamp) on sensor i's documented axis is seen most by percept.ir[i]
+    """An obstacle (a lamp) on sensor i's documented axis is seen most by percept.readings["ir"][i]
     (light[i]), through the real backend: the table's index is the percept's index."""
     row = table("khepera.md", "Sensor layout")[index]
     angle, x, y = math.radians(number(row[2])), number(row[3]), number(row[4])
     axis = np.array([math.cos(angle), math.sin(angle)])
     at = np.array([500.0 + x, 500.0 + y])
-    ir = _backend(obstacles=[Circle(*(at + 15.0 * axis), 5.0)]).reset(0).ir
+    ir = _backend(obstacles=[Circle(*(at + 15.0 * axis), 5.0)]).reset(0).readings["ir"]
     assert ir[index] == ir.max() > 0 and np.sum(ir == ir.max()) == 1, ir
-    light = _backend(lamps=[Lamp(*(at + 100.0 * axis), 250.0)]).reset(0).light
+    light = _backend(lamps=[Lamp(*(at + 100.0 * axis), 250.0)]).reset(0).readings["light"]
     assert light[index] == light.min() < 500 and np.sum(light == light.min()) == 1, light
 
 
@@ -192,7 +192,7 @@ def test_backend_facts_are_documented():
         if line.startswith("|") and not line.startswith("|---"):
             for name in ticked(line.split("|")[1]):
                 documented += [f"in_{r}" for r in regions] if name == "in_<region>" else [name]
-    assert rows and sorted(documented) == sorted(backend.facts())
+    assert rows and sorted(documented) == sorted(backend.spec().fact_names)
 
 
 def test_backend_table_is_the_factory():

@@ -36,7 +36,7 @@ def test_registered_as_khepera_and_builds_from_simple_toml():
     assert isinstance(b, Backend)
     assert b.max_speed == 80.0
     p = b.reset(sc.seed)
-    assert p.ir.shape == (8,) and p.light.shape == (8,)
+    assert p.readings["ir"].shape == (8,) and p.readings["light"].shape == (8,)
     assert set(p.info) >= {"collided", "distance_to_light", "in_recharge_area", "recharged",
                            "speed_left", "speed_right"}
     geo = b.geometry()
@@ -94,7 +94,8 @@ def test_percept_facts():
     p = b.step(MotorCommand(60.0, 30.0))
     assert 54.0 <= p.info["speed_left"] < 66.0 and 27.0 <= p.info["speed_right"] < 33.0
     assert p.time == pytest.approx(0.1)
-    assert all(0 <= v <= 1023 for v in p.ir) and all(50 <= v <= 500 for v in p.light)
+    assert all(0 <= v <= 1023 for v in p.readings["ir"])
+    assert all(50 <= v <= 500 for v in p.readings["light"])
     no_lamp = KheperaBackend(Arena(500.0, 500.0), RobotSpec(250.0, 250.0, 0.0))
     assert no_lamp.reset(0).info["distance_to_light"] >= 1e9
 
@@ -105,7 +106,8 @@ def percept_trace(seed: int, steps: int = 150) -> list:
     out = [b.reset(seed)]
     for _ in range(steps):
         out.append(b.step(MotorCommand(*rng.uniform(-80, 80, 2))))
-    return [(p.ir.tolist(), p.light.tolist(), p.pose, dict(p.info), p.battery) for p in out]
+    return [(p.readings["ir"].tolist(), p.readings["light"].tolist(), p.pose, dict(p.info),
+             p.battery) for p in out]
 
 
 def test_same_seed_same_percepts_bit_for_bit():
@@ -168,7 +170,8 @@ def test_backend_percepts_equal_the_batch_robot():
     rng = np.random.default_rng(5)
     p, o = b.reset(9), batch.reset(b.start, seeds=[9])
     for step in range(300):
-        assert p.ir.tolist() == o.ir[0].tolist() and p.light.tolist() == o.light[0].tolist()
+        assert p.readings["ir"].tolist() == o.ir[0].tolist()
+        assert p.readings["light"].tolist() == o.light[0].tolist()
         assert (p.pose.x, p.pose.y, p.pose.heading) == tuple(o.pose[0].tolist())
         assert p.info["collided"] == float(o.collided[0])
         left, right = rng.uniform(-80, 80, 2) if step % 10 else (80.0, 80.0)

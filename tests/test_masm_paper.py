@@ -61,7 +61,7 @@ def test_the_arbiter_drives_the_paper_network():
     arbiter.reset(np.random.default_rng(0))
     props = dict.fromkeys(RAW["sensors"], 0.0) | {"in_recharge_area": 1.0,
                                                     "near_recharge": 1.0, "nothing_around": 1.0}
-    percept = Percept(ir=[0] * 8, light=[60] * 8, battery=500, battery_max=2500)
+    percept = Percept({"ir": [0] * 8, "light": [60] * 8}, battery=500, battery_max=2500)
     d = arbiter.decide(Situation(0, percept, props, LOW_BATTERY, {}), behaviors)
     assert d.active == {"recharging_battery": 1.0}
     assert d.command == MotorCommand(0, 0)  # Fixed(0, 0): the first behaviour's module

@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 from cambrain.core import Arena, BuildContext, Percept, RobotSpec
 from cambrain.plugins.codi import CoDiModule, ModuleFile, load_module
 from cambrain.plugins.codi.module_file import ModuleFileError
+from cambrain.plugins.khepera.spec import khepera_spec
 
 SHIPPED = json.loads((Path(__file__).resolve().parent.parent /
                       "cambrain/plugins/codi/shipped/avoid_obstacle.json").read_text())
@@ -103,7 +104,7 @@ def damaged_text(draw: st.DrawFn) -> bytes:
 
 def context(base_dir: Path) -> BuildContext:
     return BuildContext(arena=Arena(1000, 1000), robot=RobotSpec(100, 100, 0.0), dt=0.1,
-                        seed=1, base_dir=base_dir, max_speed=1000.0)
+                        seed=1, base_dir=base_dir, spec=khepera_spec(max_speed=1000.0))
 
 
 def answers_cleanly(folder: Path, content: bytes | str) -> ModuleFile | None:
@@ -122,8 +123,8 @@ def answers_cleanly(folder: Path, content: bytes | str) -> ModuleFile | None:
         assert str(path) in str(exc) and "still growing" in str(exc)
         return module
     behaviour.reset(np.random.default_rng(0))
-    cmd = behaviour.act(Percept(ir=np.full(8, 900.0), light=np.full(8, 100.0), battery=1,
-                                battery_max=1))
+    cmd = behaviour.act(Percept({"ir": np.full(8, 900.0), "light": np.full(8, 100.0)},
+                                battery=1, battery_max=1))
     assert math.isfinite(cmd.left) and math.isfinite(cmd.right)
     return module
 

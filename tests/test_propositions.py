@@ -14,7 +14,7 @@ from .conftest import ARENAS
 
 def percept(ir=0.0, light=500.0, battery=1000.0, **info) -> Percept:
     ir = np.broadcast_to(ir, 8)
-    return Percept(ir=ir, light=np.full(8, light), battery=battery, battery_max=2500.0,
+    return Percept({"ir": ir, "light": np.full(8, light)}, battery=battery, battery_max=2500.0,
                    pose=Pose(0.0, 0.0, 0.0), info=info)
 
 
@@ -62,4 +62,4 @@ def test_the_khepera_backend_reports_exactly_the_facts_it_declares():
 
     backend = build(load_scenario(ARENAS / "chaotic.toml")).backend
     for percept in (backend.reset(3), backend.step(MotorCommand(50.0, 40.0))):
-        assert sorted(percept.info) == sorted(backend.facts())
+        assert sorted(percept.info) == sorted(backend.spec().fact_names)

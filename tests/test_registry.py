@@ -124,7 +124,7 @@ def test_the_example_wanderer_never_asks_for_more_than_its_speed():
 
     wander = cambrain_wander.Wander(speed=80, every=3, max_turn=1.0)
     wander.reset(np.random.default_rng(0))
-    percept = Percept(ir=np.zeros(8), light=np.full(8, 500), battery=1.0, battery_max=1.0)
+    percept = Percept({"ir": np.zeros(8), "light": np.full(8, 500)}, battery=1.0, battery_max=1.0)
     commands = np.array([(c.left, c.right) for c in (wander.act(percept) for _ in range(300))])
     assert np.abs(commands).max() <= 80.0
     assert np.ptp(commands[:, 0] - commands[:, 1]) > 50  # and it still turns both ways

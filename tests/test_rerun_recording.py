@@ -96,8 +96,8 @@ class PerceptLog:
 
     @hookimpl
     def cambrain_step(self, record):
-        self.ir.append(record.percept.ir)
-        self.light.append(record.percept.light)
+        self.ir.append(record.percept.readings["ir"])
+        self.light.append(record.percept.readings["light"])
 
 
 def logged_run(tmp_path: Path, overrides=(), steps: int = 400, registry=None, **logger_kw):
@@ -350,9 +350,9 @@ class PicturedModule:
         return MotorCommand(50.0, 50.0)
 
     def cell_type_image(self):
-        types = np.zeros((12, 16), dtype=np.uint8)
-        types[3, 4], types[3, 5:12], types[4:9, 4] = 1, 2, 3  # neuron, axon, dendrite
-        return types
+        image = np.zeros((12, 16, 3), dtype=np.uint8)  # the module chooses its colours
+        image[3, 4], image[3, 5:12], image[4:9, 4] = (255, 255, 255), (220, 40, 30), (40, 190, 60)
+        return image
 
 
 class PicturedPlugin:

@@ -25,8 +25,8 @@ class Recorder:
     @hookimpl
     def cambrain_step(self, record):
         p, d = record.percept, record.decision
-        self.rows.append(((d.command.left, d.command.right), tuple(p.ir.tolist()),
-                          tuple(p.light.tolist()), d.selected, p.battery,
+        self.rows.append(((d.command.left, d.command.right), tuple(p.readings["ir"].tolist()),
+                          tuple(p.readings["light"].tolist()), d.selected, p.battery,
                           p.info["in_recharge_area"], round(p.info["distance_to_light"], 9),
                           (p.pose.x, p.pose.y)))
 

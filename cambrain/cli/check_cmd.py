@@ -91,9 +91,7 @@ def dry_step(built: Run) -> None:
 
 
 def _close(built: Run) -> None:
-    close = getattr(built.backend, "close", None)
-    if callable(close):
-        close()
+    built.close()
 
 
 def _reset(built: Run) -> None:

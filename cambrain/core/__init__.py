@@ -11,8 +11,8 @@ from .interfaces import Arbiter, Backend, Behavior, BuildContext, Goal, Module, 
 from .registry import Registry, default_registry
 from .run import Run, StepFailure, build, run_scenario
 from .scenario import MAX_STEPS_LIMIT, Scenario, load_scenario, parse_scenario
+from .spec import Action, BackendSpec, Fact, GeometryKey, Reading
 from .types import (
-    KHEPERA_SPEED_UNIT,
     Decision,
     MotorCommand,
     Percept,
@@ -23,10 +23,11 @@ from .types import (
 )
 
 __all__ = [
-    "KHEPERA_SPEED_UNIT", "MAX_STEPS_LIMIT", "Arbiter", "Arena", "Backend", "BatterySpec",
-    "Behavior", "Box", "BuildContext", "CambrainError", "Circle", "Decision", "Goal", "History",
-    "Lamp", "Module", "MotorCommand", "Percept", "PluginError", "Pose", "Registry", "RobotSpec",
-    "Run", "RunResult", "Scenario", "ScenarioError", "Sensor", "Situation", "StepFailure",
-    "StepRecord", "build", "default_registry", "hookimpl", "hookspec", "load_scenario",
-    "parse_scenario", "run_scenario",
+    "MAX_STEPS_LIMIT", "Action", "Arbiter", "Arena", "Backend", "BackendSpec", "BatterySpec",
+    "Behavior", "Box", "BuildContext", "CambrainError", "Circle", "Decision", "Fact",
+    "GeometryKey", "Goal", "History", "Lamp", "Module", "MotorCommand", "Percept",
+    "PluginError", "Pose", "Reading", "Registry", "RobotSpec", "Run", "RunResult", "Scenario",
+    "ScenarioError", "Sensor", "Situation", "StepFailure", "StepRecord", "build",
+    "default_registry", "hookimpl", "hookspec", "load_scenario", "parse_scenario",
+    "run_scenario",
 ]

@@ -16,7 +16,7 @@ from typing import Any
 import attrs
 
 from .errors import ScenarioError
-from .interfaces import BuildContext
+from .interfaces import Bindable, BuildContext
 from .tables import show
 
 
@@ -67,10 +67,9 @@ def instantiate(factory: Any, params: dict[str, Any], key: str,
             raise ScenarioError(message, key=_param_path(key, name, outer)) from None
         name = _named_param(factory, params, str(exc)) or _failed_validator(factory, params, exc)
         raise ScenarioError(str(exc), key=_param_path(key, name, outer)) from None
-    bind = getattr(obj, "bind", None)
-    if context is not None and callable(bind):
+    if context is not None and isinstance(obj, Bindable):
         try:
-            bind(context)
+            obj.bind(context)
         except ScenarioError as exc:
             raise _relocated(exc, key, outer) from None
         except (ValueError, TypeError, OSError) as exc:

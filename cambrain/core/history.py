@@ -22,7 +22,7 @@ class History:
         self.traces: list[dict[str, float]] = []
         self.propositions: list[dict[str, float]] = []
         self.goals: list[dict[str, float]] = []
-        self.collided: list[bool] = []
+        self.info: list[dict[str, float]] = []
         self.start: tuple[float, float, float] | None = None
 
     @hookimpl
@@ -40,12 +40,17 @@ class History:
         self.traces.append(dict(record.decision.trace))
         self.propositions.append(dict(record.situation.propositions))
         self.goals.append(dict(record.situation.goals))
-        self.collided.append(bool(p.info.get("collided", 0.0)))
+        self.info.append(dict(p.info))
 
     @property
     def poses(self) -> np.ndarray:
         """[steps, 3] x, y (mm), heading (rad) after each step."""
         return np.asarray(self._pose, dtype=float).reshape(-1, 3)
+
+    def fact(self, name: str) -> np.ndarray:
+        """[steps] the backend's fact ``name`` (``Percept.info``) after each step, nan where
+        it was not reported."""
+        return np.array([i.get(name, np.nan) for i in self.info], dtype=float)
 
     @property
     def battery(self) -> np.ndarray:

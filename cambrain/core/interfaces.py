@@ -11,6 +11,7 @@ import attrs
 import numpy as np
 
 from .arena import Arena, RobotSpec
+from .spec import BackendSpec, Reading
 from .types import Decision, MotorCommand, Percept, Situation
 
 
@@ -22,11 +23,10 @@ class BuildContext:
     checks it here and raises ``ValueError`` with a plain message if it is wrong; a message
     that starts with a parameter's name (``speed must be ...``) is reported under its key.
 
-    ``max_speed`` is the backend's wheel-speed limit in mm/s (``inf`` if the backend does
-    not declare one, and while the backend itself is being bound); a module whose speed
-    parameters exceed it can refuse them here instead of failing in the first step.
-    ``facts`` names what the backend reports in ``Percept.info`` (None if it does not say),
-    so that a proposition on a misspelt fact fails at check time too.
+    ``spec`` is the backend's :class:`~cambrain.core.spec.BackendSpec` (None while the
+    backend itself is being bound): a component reads its readings' ranges and shapes and the
+    wheel-speed limit there, so that a proposition on a misspelt reading or fact, a bound no
+    reading can cross, or a speed beyond the robot's fails at check time, not at step 1.
     """
 
     arena: Arena
@@ -36,8 +36,22 @@ class BuildContext:
     base_dir: Path
     sensors: tuple[str, ...] = ()
     goals: tuple[str, ...] = ()
-    max_speed: float = math.inf
-    facts: tuple[str, ...] | None = None
+    spec: BackendSpec | None = None
+
+    @property
+    def max_speed(self) -> float:
+        """The backend's wheel-speed limit in mm/s (``inf`` while no spec is known)."""
+        return math.inf if self.spec is None else self.spec.max_speed
+
+    @property
+    def facts(self) -> tuple[str, ...] | None:
+        """The keys the backend reports in ``Percept.info`` (None while no spec is known)."""
+        return None if self.spec is None else self.spec.fact_names
+
+    def reading(self, name: str) -> Reading | None:
+        """The declared reading ``name`` (ValueError naming the known ones if the backend has
+        none of that name); None while no spec is known."""
+        return None if self.spec is None else self.spec.reading(name)
 
     def check_speeds(self, component: object, *names: str) -> None:
         """Refuse, when the scenario is built, a speed parameter the robot cannot drive."""
@@ -106,7 +120,16 @@ class Arbiter(Protocol):
 
 @runtime_checkable
 class Backend(Protocol):
-    """A simulated (or real) robot."""
+    """A simulated (or real) robot.
+
+    ``spec()`` declares its readings, action limits, facts and geometry keys
+    (:class:`~cambrain.core.spec.BackendSpec`); it is called once, after the backend is
+    built, and must not change during a run. ``reset(seed)`` and ``step(command)`` return a
+    :class:`Percept` whose ``readings`` and ``info`` keys are those of the spec.
+    ``geometry()`` describes the static scene (the keys are those of ``spec().geometry``).
+    """
+
+    def spec(self) -> BackendSpec: ...
 
     def reset(self, seed: int) -> Percept: ...
 
@@ -117,4 +140,42 @@ class Backend(Protocol):
 
     def geometry(self) -> Mapping[str, Any]: ...
 
-    # Optional: ``facts() -> tuple[str, ...]``, the keys of ``Percept.info`` it reports.
+
+# Optional methods. A component has them or not; the core asks with ``isinstance`` on these
+# protocols (never by probing attribute names), and each names who calls it.
+
+@runtime_checkable
+class Bindable(Protocol):
+    """Any component (backend, sensor, goal, module, arbiter): ``bind(context)`` is called by
+    the build (``core.factories.instantiate``) right after the component is made, with a
+    :class:`BuildContext`; it may refuse the scenario by raising ``ValueError``."""
+
+    def bind(self, context: BuildContext) -> None: ...
+
+
+@runtime_checkable
+class Preparable(Protocol):
+    """An arbiter: ``prepare(behaviors, sensors, goals)`` is called by the build once every
+    behaviour exists (MASM precomputes its links here); ``ValueError`` refuses the scenario,
+    reported under the arbiter's key."""
+
+    def prepare(self, behaviors: Sequence[Behavior], sensors: tuple[str, ...],
+                goals: tuple[str, ...]) -> None: ...
+
+
+@runtime_checkable
+class Closable(Protocol):
+    """A backend holding a resource (a serial port, a viewer): ``close()`` is called by the
+    run loop when a run ends, however it ends, and by ``cambrain check`` after its dry step.
+    It must be safe to call twice."""
+
+    def close(self) -> None: ...
+
+
+@runtime_checkable
+class HasCellImage(Protocol):
+    """A behaviour module with a picture of its insides: ``cell_type_image()`` (an RGB uint8
+    ``[H, W, 3]`` array, or ``[H, W]`` cell-type codes with a ``CELL_COLORS`` palette on the
+    module) is logged once per run by the rerun plugin as ``modules/<behaviour>/cells``."""
+
+    def cell_type_image(self) -> np.ndarray: ...

@@ -13,9 +13,11 @@ import pluggy
 from . import hookspecs
 from .errors import CambrainError, ScenarioError
 from .factories import instantiate
-from .interfaces import Arbiter, Backend, Behavior, BuildContext, Module
+from .interfaces import Arbiter, Backend, Behavior, BuildContext, Closable, Module, Preparable
+from .metrics import RunMetrics
 from .registry import Registry, default_registry
 from .scenario import MAX_STEPS_LIMIT, Scenario, check_kinds, non_parameter_keys
+from .spec import BackendSpec
 from .types import Decision, MotorCommand, Percept, RunResult, Situation, StepRecord
 
 
@@ -128,7 +130,7 @@ class Run:
     behaviors: list[Behavior]
     arbiter: Arbiter
     max_steps: int
-    max_speed: float = math.inf
+    spec: BackendSpec
     _stop: str | None = attrs.field(default=None, init=False)
 
     def stop(self, reason: str = "interrupted") -> bool:
@@ -138,6 +140,11 @@ class Run:
             raise ValueError(f"reason must be one of {sorted(STOP_REASONS)}, got {reason!r}")
         first, self._stop = self._stop is None, self._stop or reason
         return first
+
+    @property
+    def max_speed(self) -> float:
+        """The backend's wheel-speed limit (mm/s), from its spec."""
+        return self.spec.max_speed
 
     def situation(self, step: int, percept: Percept) -> Situation:
         props = {}
@@ -176,10 +183,19 @@ class Run:
                 result.stop_reason = "error"
                 result.error = str(exc)
             finally:
-                hooks.call("cambrain_run_finished", run=self, result=result)
+                try:
+                    hooks.call("cambrain_run_finished", run=self, result=result)
+                finally:
+                    self.close()
         finally:
             _running.discard(self)
         return result
+
+    def close(self) -> None:
+        """Release the backend's resources (its optional ``close()``); the run loop calls
+        this when a run ends, however it ends."""
+        if isinstance(self.backend, Closable):
+            self.backend.close()
 
     @staticmethod
     def _stopped(result: RunResult, reason: str) -> None:
@@ -195,8 +211,17 @@ class Run:
                       np.random.default_rng(ss))
         _at_reset(f"arbiter '{sc.arbiter.kind}'", self.arbiter.reset,
                   np.random.default_rng(seeds[0]))
+        metrics = RunMetrics(self.spec)
+        metrics.start(percept)
         _observe(hooks, "cambrain_run_started", -1, run=self)
-        was_colliding = was_recharging = False
+        try:
+            self._steps(result, hooks, percept, metrics)
+        finally:
+            metrics.write(result)
+
+    def _steps(self, result: RunResult, hooks: _Hooks, percept: Percept,
+               metrics: RunMetrics) -> None:
+        sc = self.scenario
         result.stop_reason = "max_steps"
         guards = [b.module for b in self.behaviors if isinstance(b.module, GuardedModule)]
         for step in range(self.max_steps):
@@ -215,7 +240,6 @@ class Run:
                                   f"{type(exc).__name__}: {exc}") from exc
             check_command(f"arbiter '{sc.arbiter.kind}'", step, decision.command,
                           self.max_speed)
-            before = percept.pose
             try:
                 percept = self.backend.step(decision.command)
             except Exception as exc:
@@ -225,16 +249,7 @@ class Run:
             selected = decision.selected
             if selected is not None:
                 result.selections[selected] = result.selections.get(selected, 0) + 1
-            colliding = bool(percept.info.get("collided", 0.0))
-            recharging = percept.info.get("recharged", 0.0) > 0
-            result.collisions += colliding and not was_colliding
-            result.recharges += recharging and not was_recharging
-            was_colliding, was_recharging = colliding, recharging
-            result.distance += math.hypot(percept.pose.x - before.x, percept.pose.y - before.y)
-            result.battery_min = min(result.battery_min, percept.battery)
-            result.battery_final = percept.battery
-            # a running mean stays finite where a sum of large batteries would overflow
-            result.battery_mean += (percept.battery - result.battery_mean) / result.steps
+            metrics.step(percept)
             _observe(hooks, "cambrain_step", step,
                      record=StepRecord(step, situation, decision, percept))
             if not self.backend.alive:
@@ -275,13 +290,17 @@ def _observe(hooks: _Hooks, name: str, step: int, **kwargs: Any) -> None:
 BACKEND_INPUTS = {"arena": "arena", "robot": "robot", "dt": "scenario.dt"}
 
 
-def _max_speed(backend: Any) -> float:
-    """The backend's wheel-speed limit in mm/s; no limit if it does not say (or says nonsense)."""
+def backend_spec(backend: Any, kind: str, key: str) -> BackendSpec:
+    """The backend's declared spec; a backend without one is refused, by name."""
     try:
-        value = float(getattr(backend, "max_speed", math.inf))
-    except (TypeError, ValueError):
-        return math.inf
-    return value if value > 0 else math.inf
+        spec = backend.spec()
+    except AttributeError:
+        raise ScenarioError(f"backend kind '{kind}' declares no spec() (its readings, action "
+                            "limits and facts; see docs/plugins.md)", key=key) from None
+    if not isinstance(spec, BackendSpec):
+        raise ScenarioError(f"backend kind '{kind}': spec() returned "
+                            f"{type(spec).__name__}, not a BackendSpec", key=key)
+    return spec
 
 
 def build(scenario: Scenario, registry: Registry | None = None,
@@ -311,10 +330,14 @@ def _build(scenario: Scenario, registry: Registry, max_steps: int | None) -> Run
                                 key=f"{scenario.backend.key}.{name}")
     backend = make("backends", scenario.backend,
                    {"arena": scenario.arena, "robot": scenario.robot, "dt": scenario.dt})
-    max_speed = _max_speed(backend)
-    facts = getattr(backend, "facts", None)
-    ctx = attrs.evolve(ctx, max_speed=max_speed,
-                       facts=tuple(facts()) if callable(facts) else None)
+    spec = backend_spec(backend, scenario.backend.kind, scenario.backend.key)
+    max_speed = spec.max_speed
+    try:
+        RunMetrics(spec)  # its counters must be RunResult's
+    except ValueError as exc:
+        raise ScenarioError(f"backend kind '{scenario.backend.kind}': {exc}",
+                            key=scenario.backend.key) from None
+    ctx = attrs.evolve(ctx, spec=spec)
     sensors = {n: make("sensors", s) for n, s in scenario.sensors.items()}
     goals = {n: make("goals", g) for n, g in scenario.goals.items()}
     behaviors = []
@@ -325,7 +348,7 @@ def _build(scenario: Scenario, registry: Registry, max_steps: int | None) -> Run
             preconditions=b.preconditions, add_list=b.add, delete_list=b.delete,
             priority=b.priority, gain=b.gain, kind=b.kind))
     arbiter = make("arbiters", scenario.arbiter)
-    if callable(getattr(arbiter, "prepare", None)):
+    if isinstance(arbiter, Preparable):
         try:
             arbiter.prepare(behaviors, tuple(scenario.sensors), tuple(scenario.goals))
         except ValueError as exc:
@@ -335,7 +358,7 @@ def _build(scenario: Scenario, registry: Registry, max_steps: int | None) -> Run
         raise ScenarioError(f"{max_steps} is out of range: expected 1 <= value <= "
                             f"{MAX_STEPS_LIMIT}", key="scenario.max_steps")
     return Run(scenario, registry, backend, sensors, goals, protected, behaviors, arbiter,
-               scenario.max_steps if max_steps is None else max_steps, max_speed)
+               scenario.max_steps if max_steps is None else max_steps, spec)
 
 
 def run_scenario(scenario: Scenario, observers: Sequence[object] = (),

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
 import attrs
 import numpy as np
-
-KHEPERA_SPEED_UNIT = 8.0  # mm/s per Khepera speed unit
 
 
 def _finite(instance: Any, attribute: attrs.Attribute, value: float) -> None:
@@ -23,10 +22,6 @@ class MotorCommand:
 
     left: float = attrs.field(converter=float, validator=_finite)
     right: float = attrs.field(converter=float, validator=_finite)
-
-    @classmethod
-    def from_khepera_units(cls, left: float, right: float) -> MotorCommand:
-        return cls(left * KHEPERA_SPEED_UNIT, right * KHEPERA_SPEED_UNIT)
 
     @classmethod
     def stop(cls) -> MotorCommand:
@@ -45,28 +40,56 @@ class Pose:
     heading: float
 
 
-def _int_array(value: Any) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.int64)
-    arr.setflags(write=False)
+def _frozen(value: Any) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.flags.writeable:
+        arr = arr.view()
+        arr.setflags(write=False)
     return arr
 
 
-@attrs.frozen(eq=False)
+_warned = False
+
+
+def _readings(value: Mapping[str, Any]) -> Mapping[str, np.ndarray]:
+    return {name: _frozen(v) for name, v in value.items()}
+
+
+@attrs.frozen(eq=False, init=False)
 class Percept:
     """What the robot senses after a step.
 
-    ``ir``: 8 proximity readings 0..1023 (higher = closer); ``light``: 8 ambient readings
-    50..500 (lower = brighter); ``info``: named scalar facts of the backend
-    (``collided``, ``distance_to_light``, ``in_<region>``, ``recharged``...).
+    ``readings``: named sensor arrays, as the backend's spec declares them (name, shape,
+    range, unit: :class:`cambrain.core.spec.Reading`), read-only; ``battery`` and
+    ``battery_max``: the core's energy model (units of the scenario's ``[robot.battery]``);
+    ``info``: named scalar facts of the backend (its spec's ``facts``); ``pose``: ground
+    truth, for logging and fitness only; ``time``: simulated seconds.
+
+    ``Percept(ir=..., light=..., ...)`` (readings as keywords) is deprecated: pass
+    ``readings={"ir": ..., "light": ...}``.
     """
 
-    ir: np.ndarray = attrs.field(converter=_int_array)
-    light: np.ndarray = attrs.field(converter=_int_array)
+    readings: Mapping[str, np.ndarray]
     battery: float
     battery_max: float
-    info: Mapping[str, float] = attrs.field(factory=dict)
-    pose: Pose = Pose(0.0, 0.0, 0.0)
-    time: float = 0.0
+    info: Mapping[str, float]
+    pose: Pose
+    time: float
+
+    def __init__(self, readings: Mapping[str, Any] | None = None, battery: float = 0.0,
+                 battery_max: float = 0.0, info: Mapping[str, float] | None = None,
+                 pose: Pose = Pose(0.0, 0.0, 0.0), time: float = 0.0,
+                 **legacy: Any) -> None:
+        if legacy:
+            global _warned
+            if not _warned:  # once: a batch loop would warn millions of times
+                _warned = True
+                warnings.warn("Percept(ir=..., light=...) is deprecated; pass "
+                              "readings={'ir': ..., 'light': ...}", DeprecationWarning,
+                              stacklevel=2)
+            readings = {**(readings or {}), **legacy}
+        self.__attrs_init__(_readings(readings or {}), battery, battery_max,
+                            {} if info is None else info, pose, time)
 
     @property
     def battery_fraction(self) -> float:

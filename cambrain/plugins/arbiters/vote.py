@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cambrain.core import Behavior, Decision, MotorCommand, Situation
+from cambrain.core import Behavior, BuildContext, Decision, MotorCommand, Situation
 
 KERNELS = ("gaussian", "triangular")
 
@@ -20,27 +20,49 @@ class VoteArbiter:
     ``max(0, 1 - d / width)`` (triangular).  ``width`` defaults to the grid spacing.
     The candidate with the largest weighted sum of votes wins (exact ties broken by the
     seeded rng); ``active`` holds each behaviour's share of the winner's votes.
+
+    ``max_speed`` defaults to the backend's declared wheel-speed limit (``spec().action``);
+    a larger one is refused when the scenario is built.
     """
 
-    def __init__(self, resolution: int = 11, max_speed: float = 80.0,
+    def __init__(self, resolution: int = 11, max_speed: float | None = None,
                  width: float | None = None, kernel: str = "gaussian") -> None:
         if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
             raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
-        if not (isinstance(max_speed, (int, float)) and math.isfinite(max_speed)
-                and max_speed > 0):
+        if max_speed is not None and not (
+                isinstance(max_speed, (int, float)) and not isinstance(max_speed, bool)
+                and math.isfinite(max_speed) and max_speed > 0):
             raise ValueError(f"max_speed must be a finite number > 0 (mm/s), got {max_speed!r}")
-        spacing = 2.0 * max_speed / (resolution - 1)
-        width = spacing if width is None else width
-        if not (isinstance(width, (int, float)) and math.isfinite(width) and width > 0):
+        if width is not None and not (isinstance(width, (int, float)) and math.isfinite(width)
+                                      and width > 0):
             raise ValueError(f"width must be a finite number > 0 (mm/s), got {width!r}")
         if kernel not in KERNELS:
             raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
-        self.resolution, self.max_speed = resolution, float(max_speed)
-        self.width, self.kernel = float(width), kernel
-        speeds = np.linspace(-self.max_speed, self.max_speed, resolution)
+        self.resolution, self.kernel = resolution, kernel
+        self._width = width
+        self._rng = np.random.default_rng(0)
+        self.max_speed = math.nan
+        if max_speed is not None:
+            self._grid(float(max_speed))
+
+    def bind(self, context: BuildContext) -> None:
+        """Take the backend's wheel-speed limit unless ``max_speed`` was given (and then
+        refuse one beyond the robot's)."""
+        if math.isnan(self.max_speed):
+            self._grid(context.max_speed)
+        else:
+            context.check_speeds(self, "max_speed")
+
+    def _grid(self, max_speed: float) -> None:
+        if not math.isfinite(max_speed):
+            raise ValueError("max_speed must be given: the backend declares no finite "
+                             "wheel-speed limit")
+        self.max_speed = max_speed
+        spacing = 2.0 * max_speed / (self.resolution - 1)
+        self.width = spacing if self._width is None else float(self._width)
+        speeds = np.linspace(-max_speed, max_speed, self.resolution)
         left, right = np.meshgrid(speeds, speeds, indexing="ij")
         self.candidates = np.column_stack([left.ravel(), right.ravel()])
-        self._rng = np.random.default_rng(0)
 
     def reset(self, rng: np.random.Generator) -> None:
         self._rng = rng

@@ -65,26 +65,39 @@ def grow_module(module: ModuleFile, source: str = "module") -> Grown:
 
 
 class CoDiModule:
-    """Grows its module once when bound, then keeps signalling state across steps."""
+    """Grows its module once when bound, then keeps signalling state across steps.
 
-    def __init__(self, module: str, max_speed: float = 80.0) -> None:
+    Its inputs take the backend's declared reading named in the module's I/O mapping
+    (``ir`` or ``light``), scaled by that reading's range; ``max_speed`` (the speed of a
+    fully driven wheel) defaults to the backend's wheel-speed limit.
+    """
+
+    def __init__(self, module: str, max_speed: float | None = None) -> None:
         if not isinstance(module, str) or not module:
             raise ValueError("'module' must be a shipped module name or a module file path")
-        if isinstance(max_speed, bool) or not isinstance(max_speed, int | float) \
-                or not 0 < max_speed < math.inf:
+        if max_speed is not None and (isinstance(max_speed, bool) or not isinstance(
+                max_speed, int | float) or not 0 < max_speed < math.inf):
             raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
         self.module = module
-        self.max_speed = float(max_speed)
+        self.max_speed = None if max_speed is None else float(max_speed)
         self._controller: Controller | None = None
 
     def bind(self, context: BuildContext) -> None:
-        context.check_speeds(self, "max_speed")
-        self._load(Path(context.base_dir))
+        if self.max_speed is None:
+            self.max_speed = context.max_speed if math.isfinite(context.max_speed) else None
+        else:
+            context.check_speeds(self, "max_speed")
+        self._load(Path(context.base_dir), context)
 
-    def _load(self, base_dir: Path) -> None:
+    def _load(self, base_dir: Path, context: BuildContext | None = None) -> None:
         module, source = _resolve(self.module, base_dir)
-        self._controller = Controller(grow_module(module, source), threshold=module.threshold,
-                                      max_speed=self.max_speed)
+        reading = None if context is None else context.reading(module.io.reading)
+        grown = grow_module(module, source)
+        try:
+            self._controller = Controller(grown, threshold=module.threshold,
+                                          max_speed=self.max_speed, reading=reading)
+        except ValueError as exc:
+            raise ModuleFileError(source, str(exc), key="io") from None
 
     @property
     def controller(self) -> Controller:
@@ -98,7 +111,7 @@ class CoDiModule:
 
     def act(self, percept: Percept) -> MotorCommand:
         ctl = self.controller
-        left, right = ctl.act(np.asarray(ctl.io.pick(percept.ir, percept.light))[None, :])[0]
+        left, right = ctl.act(np.asarray(percept.readings[ctl.io.reading])[None, :])[0]
         return MotorCommand(float(left), float(right))
 
     def cell_type_image(self) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Batched sensor-to-wheel control: readings ``[P, 8]`` in, wheel speeds ``[P, 2]`` out.
+"""Batched sensor-to-wheel control: readings ``[P, n_inputs]`` in, wheel speeds ``[P, 2]`` out.
 
 This is what a GA evaluates: grow a population once, then call :meth:`Controller.act`
 every control step with the population's readings (from the backend's batched mode).
@@ -6,30 +6,46 @@ every control step with the population's readings (from the backend's batched mo
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from cambrain.core.spec import Reading
 
 from .gather import network
 from .growth import Grown, grow
-from .io_mapping import IOMapping, spike_trains
+from .io_mapping import IOMapping, default_reading, spike_trains
 from .module_file import ModuleFile
 
 
 class Controller:
-    """A grown population plus its I/O mapping; keeps signalling and rate-coding state."""
+    """A grown population plus its I/O mapping; keeps signalling and rate-coding state.
 
-    def __init__(self, grown: Grown, *, threshold: int = 2, max_speed: float = 80.0) -> None:
+    ``reading`` is the declared reading the inputs take (its range scales them) and
+    ``max_speed`` the wheel-speed limit (mm/s); both default to the Khepera's (see
+    :func:`.io_mapping.default_reading`), for callers that drive its batch directly.
+    """
+
+    def __init__(self, grown: Grown, *, threshold: int = 2, max_speed: float | None = None,
+                 reading: Reading | None = None) -> None:
         if grown.io is None:
             raise ValueError("a Controller needs a population grown with an IOMapping")
         self.io: IOMapping = grown.io
+        self.reading = reading or default_reading(self.io.reading)
+        if self.reading.size != len(self.io.inputs):
+            raise ValueError(f"the module has {len(self.io.inputs)} inputs but reading "
+                             f"'{self.reading.name}' has {self.reading.size} values")
         self.network = network(grown, threshold)
-        self.max_speed = float(max_speed)
+        self.max_speed = float(_default_speed() if max_speed is None else max_speed)
+        if not 0 < self.max_speed < math.inf:
+            raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
         self.population = grown.population
         self.last_counts = np.zeros((self.population, self.network.n_outputs), np.int64)
         self.reset()
 
     @classmethod
     def for_module(cls, module: ModuleFile, copies: int = 1,
-                   max_speed: float = 80.0) -> Controller:
+                   max_speed: float | None = None) -> Controller:
         """A module file grown once and driving ``copies`` robots."""
         grown = grow(module.chromosome, module.io, torus=module.torus)
         if copies != 1:
@@ -44,13 +60,20 @@ class Controller:
         self.last_counts[:] = 0
 
     def act(self, readings: np.ndarray) -> np.ndarray:
-        """Raw readings ``[P, n_inputs]`` (IR 0..1023 or light 50..500) -> speeds ``[P, 2]``."""
+        """Raw readings ``[P, n_inputs]`` (in the declared reading's range) -> speeds ``[P, 2]``."""
         r = np.asarray(readings, dtype=np.float64)
         if r.shape != self._phase.shape:
             raise ValueError(f"readings must have shape {self._phase.shape}, got {r.shape}")
         io = self.io
-        spikes = spike_trains(io.stimulus(r), self._phase, io.steps_per_action,
+        spikes = spike_trains(self.reading.stimulus(r), self._phase, io.steps_per_action,
                               io.input_rate, io.coding, self._rng)
         fired = self.network.step(io.steps_per_action, spikes)
         self.last_counts = fired.sum(axis=0)
         return io.speeds(self.last_counts, self.max_speed)
+
+
+def _default_speed() -> float:
+    """The Khepera's limit, for a controller made without a backend (see the class)."""
+    from cambrain.plugins.khepera.robot import MAX_SPEED
+
+    return MAX_SPEED

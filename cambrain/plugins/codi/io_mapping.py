@@ -1,8 +1,11 @@
-"""Where Khepera readings enter a CA-space and how output spikes become wheel speeds.
+"""Where a robot's readings enter a CA-space and how output spikes become wheel speeds.
 
-Inputs: 8 fixed cells are forced to be *input cells*: they grow axons on every face (no
-dendrites) and, while signalling, fire the rate-coded spike train of one sensor into those
-axons; the cell's chromosome sign bit makes the input excitatory or inhibitory.
+Inputs: one fixed cell per value of the mapping's ``reading`` (a reading the backend
+declares, e.g. the Khepera's 8 IR sensors) is forced to be an *input cell*: it grows axons
+on every face (no dendrites) and, while signalling, fires the rate-coded spike train of one
+sensor into those axons (its stimulus: the value scaled by the reading's declared range, 1 at
+the salient end: a close obstacle, a bright light); the cell's chromosome sign bit makes
+the input excitatory or inhibitory.
 Outputs: 2 fixed cells are forced to be neurons (left wheel, right wheel); their firing rate
 over one control step (``steps_per_action`` signalling steps) sets the wheel speed:
 ``v = max_speed * (silent + (busy - silent) * min(rate / rate_full, 1))``: ``silent`` is the
@@ -19,10 +22,17 @@ from typing import Any, Literal
 import attrs
 import numpy as np
 
+from cambrain.core.spec import Reading
+
 from .limits import MAX_STEPS_PER_ACTION
 
-IR_MAX = 1023.0
-LIGHT_DARK, LIGHT_BRIGHT = 500.0, 50.0
+
+def default_reading(name: str) -> Reading:
+    """The reading a mapping scales by when no backend declared one: the Khepera's, for
+    the evolution tasks and ``assess`` (which drive the Khepera batch directly)."""
+    from cambrain.plugins.khepera.spec import READINGS
+
+    return next(r for r in READINGS if r.name == name)
 
 Cell = tuple[int, ...]
 
@@ -93,12 +103,10 @@ class IOMapping:
         """The readings this mapping's inputs take, out of both sensor rings."""
         return ir if self.reading == "ir" else light
 
-    def stimulus(self, readings: np.ndarray) -> np.ndarray:
-        """Readings ``[..., n_inputs]`` -> stimulus in [0, 1] (1 = close obstacle / bright)."""
-        r = np.asarray(readings, dtype=np.float64)
-        if self.reading == "light":
-            r = (LIGHT_DARK - r) * (IR_MAX / (LIGHT_DARK - LIGHT_BRIGHT))
-        return np.clip(r / IR_MAX, 0.0, 1.0)
+    def stimulus(self, readings: np.ndarray, spec: Reading | None = None) -> np.ndarray:
+        """Readings ``[..., n_inputs]`` -> stimulus in [0, 1] (1 = close obstacle / bright),
+        scaled by ``spec``, the declared reading (default: :func:`default_reading`)."""
+        return (spec or default_reading(self.reading)).stimulus(readings)
 
     def speeds(self, counts: np.ndarray, max_speed: float) -> np.ndarray:
         """Output spike counts over one control step ``[P, 2]`` -> wheel speeds (mm/s)."""

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from cambrain.core.arena import Arena, RobotSpec
+from cambrain.core.spec import BackendSpec
 from cambrain.core.types import MotorCommand, Percept, Pose
 
 from . import params
@@ -24,6 +25,7 @@ from .batch import KheperaBatch
 from .battery import STOPPED_SPEED, Battery
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE, sensor_layout
 from .sensing import RAYS_PER_SENSOR
+from .spec import khepera_spec
 from .world import describe
 
 
@@ -51,6 +53,12 @@ class KheperaBackend:
         self._recharge = arena.regions.get(robot.battery.region)
         self._cmd = np.zeros((1, 2))
         self._battery_max = robot.battery.max
+        self._spec = khepera_spec(arena.regions, self.max_speed, self.batch.sensing.ir_range)
+
+    def spec(self) -> BackendSpec:
+        """Readings ``ir`` and ``light`` (8 each), wheel speeds within +-max_speed, the facts
+        of the module docstring and the keys of :meth:`geometry`."""
+        return self._spec
 
     def reset(self, seed: int) -> Percept:
         self.battery.reset()
@@ -88,14 +96,9 @@ class KheperaBackend:
         }
         for key, (_, shape) in zip(self._region_keys, self._regions, strict=True):
             info[key] = 1.0 if shape.contains(x, y) else 0.0
-        return Percept(ir=ir[0], light=light[0], battery=self.battery.level,
+        return Percept({"ir": ir[0], "light": light[0]}, battery=self.battery.level,
                        battery_max=self._battery_max, info=info, pose=Pose(x, y, heading),
                        time=time)
-
-    def facts(self) -> tuple[str, ...]:
-        """The keys of ``Percept.info`` (propositions on other names are refused at build)."""
-        return ("collided", "distance_to_light", "recharged", "speed_left", "speed_right",
-                *self._region_keys)
 
     def geometry(self) -> dict[str, Any]:
         """Static arena description plus the robot's body and sensor layout."""

@@ -2,8 +2,9 @@
 
 Registers backend kind ``khepera-serial`` (:class:`KheperaSerialBackend`), which speaks the
 Khepera serial protocol (``protocol.py``) over a device or a pyserial URL, and stops the
-robot (``D,0,0``) when a run finishes. :class:`Emulator` serves the simulator behind the
-same protocol (``cambrain emulate``), with faults on request (``faults.py``).
+robot (``D,0,0``) in ``close()``, which the run loop calls when a run finishes.
+:class:`Emulator` serves the simulator behind the same protocol (``cambrain emulate``), with
+faults on request (``faults.py``).
 Everything Khepera-protocol-specific lives in this package.
 """
 
@@ -25,12 +26,3 @@ __all__ = ["Command", "KheperaSerialBackend", "Link", "ProtocolError", "SerialLi
 @hookimpl
 def cambrain_register_backends(register: Callable[[str, Any], None]) -> None:
     register("khepera-serial", KheperaSerialBackend)
-
-
-@hookimpl
-def cambrain_run_finished(run: Any, result: Any) -> None:
-    """Stop the robot as soon as a run ends, however it ended (the core does not yet call
-    ``close()`` itself)."""
-    backend = getattr(run, "backend", None)
-    if isinstance(backend, KheperaSerialBackend):
-        backend.close()

@@ -19,8 +19,8 @@ than rushing to catch up. ``realtime = false`` runs as fast as the link allows (
 emulator steps its simulation once per command, so nothing is lost).
 
 Stopping: the port is opened at ``reset`` (so ``cambrain check`` talks to the robot too)
-and ``close()`` sends ``D,0,0``. ``close`` runs when a run finishes (the plugin's
-``cambrain_run_finished`` hook), at interpreter exit (``atexit``), and after SIGTERM, which
+and ``close()`` sends ``D,0,0``. ``close`` runs when a run finishes (the run loop calls a
+backend's ``close()``), at interpreter exit (``atexit``), and after SIGTERM, which
 is turned into an interrupt (:class:`Terminated`, a ``KeyboardInterrupt``) so that the run
 loop keeps the steps done, as for Ctrl-C; only if nothing else (the ``cambrain`` CLI) handles
 SIGTERM already. While ``close`` sends ``D,0,0``, Ctrl-C is held off.
@@ -42,11 +42,12 @@ import numpy as np
 import serial
 
 from cambrain.core.arena import Arena, RobotSpec
-from cambrain.core.types import KHEPERA_SPEED_UNIT, MotorCommand, Percept, Pose
+from cambrain.core.spec import Action, BackendSpec, Fact, GeometryKey, Reading
+from cambrain.core.types import MotorCommand, Percept, Pose
 
 from . import facts as fs
 from .link import Link, SerialLinkError
-from .protocol import STOP, TRACKER, Command, set_speed, to_units
+from .protocol import ADC, KHEPERA_SPEED_UNIT, STOP, TRACKER, Command, set_speed, to_units
 
 POSE_SOURCES = ("odometry", "tracker")
 REGION_SOURCES = ("pose", "light")
@@ -180,11 +181,37 @@ class KheperaSerialBackend:
         return self.battery.alive
 
     def facts(self) -> tuple[str, ...]:
-        """The keys of ``Percept.info``."""
+        """The keys of ``Percept.info`` (the names of ``spec().facts``)."""
+        return self.spec().fact_names
+
+    def spec(self) -> BackendSpec:
+        """Readings as the robot's converters give them (``ir`` 0..1023; ``light`` clipped to
+        the simulator's range, so that a module evolved there reads the same), wheel speeds in
+        whole units up to ``max_speed``, the facts of the module docstring."""
         regions = ((self._region_key,) if self.region_source == "light"
                    else tuple(f"in_{r}" for r in self.arena.regions))
-        return ("distance_to_light", "recharged", "speed_left", "speed_right", "late",
-                *regions)
+        return BackendSpec(
+            readings=(
+                Reading("ir", (8,), ADC[0], ADC[1], dtype="int64", unit="adc",
+                        description="proximity (N command), higher = closer", salient="high"),
+                Reading("light", (8,), fs.LIGHT_BRIGHT, fs.LIGHT_DARK, dtype="int64",
+                        unit="adc", description="ambient light (O command), lower = brighter",
+                        salient="low")),
+            action=Action(self.max_speed),
+            facts=(Fact("distance_to_light", "mm", "to the nearest lamp, from the pose or "
+                        "the light readings (see facts.py)"),
+                   Fact("recharged", "battery", "battery added this step (the step model)",
+                        counts="recharges"),
+                   Fact("speed_left", "mm/s", "left wheel speed commanded (whole units)"),
+                   Fact("speed_right", "mm/s", "right wheel speed commanded (whole units)"),
+                   Fact("late", "flag", "1 when this step could not keep the control period"),
+                   *(Fact(r, "flag", "1 while the robot is inside the region") for r in regions)),
+            geometry=(GeometryKey("width", "arena width, mm"),
+                      GeometryKey("height", "arena height, mm"),
+                      GeometryKey("lamps", "[x, y, reach] of each lamp, mm"),
+                      GeometryKey("wheel_base", "distance between the wheels, mm"),
+                      GeometryKey("port", "the serial port or URL"),
+                      GeometryKey("backend", "'khepera-serial'")))
 
     def geometry(self) -> dict[str, Any]:
         """What this backend knows of the world: the scenario's arena and the robot's size."""
@@ -269,7 +296,7 @@ class KheperaSerialBackend:
                 "speed_left": units[0] * KHEPERA_SPEED_UNIT,
                 "speed_right": units[1] * KHEPERA_SPEED_UNIT,
                 "late": 1.0 if late else 0.0, **regions}
-        return Percept(ir=ir, light=light, battery=self.battery.level,
+        return Percept({"ir": ir, "light": light}, battery=self.battery.level,
                        battery_max=self.robot.battery.max, info=info,
                        pose=Pose(x, y, heading), time=self._time)
 

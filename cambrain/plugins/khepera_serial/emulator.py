@@ -45,6 +45,7 @@ from .faults import (
     wrong_reply,
 )
 from .protocol import (
+    KHEPERA_SPEED_UNIT,
     LF,
     MAX_LINE,
     MM_PER_PULSE,
@@ -82,9 +83,9 @@ class EmulatedKhepera:
             self._advance()
         p = self.percept
         if cmd.letter == "N":
-            return tuple(int(v) for v in p.ir)
+            return tuple(int(v) for v in p.readings["ir"])
         if cmd.letter == "O":
-            return tuple(int(v) for v in p.light)
+            return tuple(int(v) for v in p.readings["light"])
         if cmd.letter == "H":
             return tuple(int(v) for v in np.rint(self.encoders))
         if cmd.letter == TRACKER:
@@ -101,7 +102,7 @@ class EmulatedKhepera:
         raise ProtocolError("garbled", f"unknown command {cmd.letter!r}")
 
     def _advance(self) -> None:
-        command = MotorCommand.from_khepera_units(*self.speeds)
+        command = MotorCommand(*(s * KHEPERA_SPEED_UNIT for s in self.speeds))
         self.percept = self.backend.step(command)
         info = self.percept.info
         driven = (info.get("speed_left", command.left), info.get("speed_right", command.right))

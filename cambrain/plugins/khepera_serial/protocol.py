@@ -42,9 +42,9 @@ from collections.abc import Sequence
 
 import attrs
 
-from cambrain.core.types import KHEPERA_SPEED_UNIT
-
 Range = tuple[int, int]
+
+KHEPERA_SPEED_UNIT = 8.0  # mm/s per speed unit of the D command
 
 SPEED_UNITS: Range = (-127, 127)  # what D accepts (the robot clamps further)
 ADC: Range = (0, 1023)  # 10-bit converter: proximity and ambient light

@@ -20,9 +20,9 @@ from typing import Any
 
 import attrs
 
-from cambrain.core.types import KHEPERA_SPEED_UNIT, MotorCommand, Percept
+from cambrain.core.types import MotorCommand, Percept
 
-from .protocol import to_units
+from .protocol import KHEPERA_SPEED_UNIT, to_units
 
 _ADDRESS = re.compile(r'backend\.port = "([^"]+)"')
 PLUGIN = "cambrain.plugins.khepera_serial"

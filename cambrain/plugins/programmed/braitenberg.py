@@ -9,35 +9,69 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import BuildContext, MotorCommand, Percept
+from cambrain.core import BuildContext, MotorCommand, Percept, Reading
 
 from .simple import _speed
 
-# Weights of the six front IR sensors (left to right) on the turning tendency.
-_AVOID_WEIGHTS = np.array([0.5, 0.8, 1.0, -1.0, -0.8, -0.5, 0.0, 0.0])
-# Weights of the light sensors: left side, right side.
-_LIGHT_LEFT = np.array([0.5, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-_LIGHT_RIGHT = np.array([0.0, 0.0, 0.0, 1.0, 1.0, 0.5, 0.0, 0.0])
+# Turning weight of a sensor by the angle of its axis from straight ahead (degrees): the
+# modules derive their weights from the sensor poses the backend declares, so any ring of
+# sensors with poses works (on the Khepera's ring this gives 0.5, 0.8, 1.0 for the avoider).
+_AVOID_PROFILE = (np.array([0.0, 45.0, 90.0]), np.array([1.0, 0.8, 0.5]))
+_LIGHT_PROFILE = (np.array([0.0, 45.0, 90.0]), np.array([1.0, 1.0, 0.5]))
+_FRONT = 45.0  # degrees: a sensor this close to straight ahead watches the way
+
+
+def _reading(context: BuildContext | None, name: str) -> Reading:
+    """The declared reading ``name``; outside a scenario (no context) the Khepera's, which
+    these baselines were written for (``cambrain.plugins.khepera.spec``)."""
+    reading = None if context is None else context.reading(name)
+    if reading is None:
+        from cambrain.plugins.khepera.spec import READINGS  # unbound use: assess.py
+        reading = next(r for r in READINGS if r.name == name)
+    if reading.poses is None or len(reading.shape) != 1:
+        raise ValueError(f"reading '{name}' declares no sensor poses; this module steers "
+                         "by where its sensors point")
+    return reading
+
+
+def _side_weights(reading: Reading, profile: tuple[np.ndarray, np.ndarray]
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Weights of the left-side and right-side sensors looking ahead (|axis| <= 90 deg),
+    the mask of the front sensors and of those looking back."""
+    y, axis = reading.poses[:, 1], (reading.poses[:, 2] + 180.0) % 360.0 - 180.0
+    ahead = np.abs(axis) <= 90.0
+    w = np.where(ahead, np.interp(np.abs(axis), *profile), 0.0)
+    return (np.where(y > 0, w, 0.0), np.where(y < 0, w, 0.0),
+            np.abs(axis) <= _FRONT, ~ahead)
 
 
 @attrs.define
 class AvoidObstacle:
     """Slow down with the nearest front obstacle and turn away from the side that sees more;
-    an obstacle dead ahead turns the robot right so it never stalls in symmetry."""
+    an obstacle dead ahead turns the robot right so it never stalls in symmetry. Reads
+    ``ir`` (any ring with poses), scaled by its declared range."""
 
     speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
     turn_gain: float = attrs.field(default=1.2, converter=float)  # ``gain`` is MASM's key
+    _ir: Reading | None = attrs.field(default=None, init=False, repr=False)
+    _weights: np.ndarray = attrs.field(default=None, init=False, repr=False)
+    _front: np.ndarray = attrs.field(default=None, init=False, repr=False)
 
-    def bind(self, context: BuildContext) -> None:
-        context.check_speeds(self, "speed")
+    def bind(self, context: BuildContext | None) -> None:
+        if context is not None:
+            context.check_speeds(self, "speed")
+        self._ir = _reading(context, "ir")
+        left, right, self._front, _ = _side_weights(self._ir, _AVOID_PROFILE)
+        self._weights = left - right
 
     def reset(self, rng: np.random.Generator) -> None:
-        pass
+        if self._ir is None:
+            self.bind(None)
 
     def act(self, percept: Percept) -> MotorCommand:
-        s = percept.ir / 1023.0
-        turn = float(_AVOID_WEIGHTS @ s)
-        front = float(s[1:5].max())
+        s = self._ir.stimulus(percept.readings["ir"])
+        turn = float(self._weights @ s)
+        front = float(s[self._front].max())
         if abs(turn) < 0.2 and front > 0.3:
             turn = 1.0
         forward = self.speed * (1.0 - front)
@@ -48,22 +82,39 @@ class AvoidObstacle:
 
 @attrs.define
 class FollowLight:
-    """Steer toward the brighter side (lower light readings are brighter); spin to search
-    when the light is behind or not seen."""
+    """Steer toward the brighter side; spin to search when the light is behind or not seen.
+    Reads ``light`` (any ring with poses): a reading at ``dark`` (default: the dark end of its
+    declared range) is no light, one at the bright end full light."""
 
     speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
-    dark: float = attrs.field(default=500.0, converter=float)
+    dark: float | None = attrs.field(
+        default=None, converter=attrs.converters.optional(float))
+    _light: Reading | None = attrs.field(default=None, init=False, repr=False)
+    _sides: tuple = attrs.field(default=None, init=False, repr=False)
 
-    def bind(self, context: BuildContext) -> None:
-        context.check_speeds(self, "speed")
+    def bind(self, context: BuildContext | None) -> None:
+        if context is not None:
+            context.check_speeds(self, "speed")
+        light = _reading(context, "light")
+        if self.dark is not None:
+            bright = light.low if light.salient == "low" else light.high
+            if self.dark == bright:
+                raise ValueError(f"dark must differ from the bright end {bright:g} of reading "
+                                 "'light'")
+            light = attrs.evolve(light, low=min(bright, self.dark), high=max(bright, self.dark))
+        self._light = light
+        left, right, _, back = _side_weights(light, _LIGHT_PROFILE)
+        self._sides = (left, right, back)
 
     def reset(self, rng: np.random.Generator) -> None:
-        pass
+        if self._light is None:
+            self.bind(None)
 
     def act(self, percept: Percept) -> MotorCommand:
-        b = np.clip((self.dark - percept.light) / (self.dark - 50.0), 0.0, 1.0)
-        left, right = float(_LIGHT_LEFT @ b), float(_LIGHT_RIGHT @ b)
-        front, back = left + right, float(b[6] + b[7])
+        b = self._light.stimulus(percept.readings["light"])
+        wl, wr, back_mask = self._sides
+        left, right = float(wl @ b), float(wr @ b)
+        front, back = left + right, float(b[back_mask].sum())
         if front < 1e-3 or back > front:
             return MotorCommand(self.speed * 0.5, -self.speed * 0.5)
         turn = (left - right) / front  # > 0: light on the left, turn left

@@ -6,7 +6,6 @@ import attrs
 
 from cambrain.core import BuildContext, Percept
 
-READINGS = ("ir", "light")
 REDUCERS = ("max", "min", "mean")  # numpy array methods
 
 
@@ -41,11 +40,22 @@ class InRegion:
         return 1.0 if percept.info.get(f"in_{self.region}", 0.0) >= 0.5 else 0.0
 
 
+def _identifier(instance, attribute, value):
+    if not isinstance(value, str) or not value.isidentifier():
+        raise ValueError(f"{attribute.name} must name one of the backend's readings, "
+                         f"got {value!r}")
+
+
 @attrs.frozen
 class Threshold:
-    """A reduced sensor reading compared with a bound: ``max(ir) > 700``, ``min(light) > 400``."""
+    """A reduced sensor reading compared with a bound: ``max(ir) > 700``, ``min(light) > 400``.
 
-    reading: str = attrs.field(validator=_one_of(READINGS))
+    ``reading`` names one of the backend's declared readings (``spec().readings``); at build
+    the name, the bound (inside the reading's range) and ``index`` (inside its size) are
+    checked against the spec, so any backend's readings work without a change here.
+    """
+
+    reading: str = attrs.field(validator=_identifier)
     reduce: str = attrs.field(default="max", validator=_one_of(tuple(REDUCERS)))
     above: float | None = attrs.field(default=None, converter=_bound)
     below: float | None = attrs.field(default=None, converter=_bound)
@@ -54,12 +64,24 @@ class Threshold:
     def __attrs_post_init__(self) -> None:
         if (self.above is None) == (self.below is None):
             raise ValueError("give exactly one of 'above' or 'below'")
-        if self.index is not None and not all(
-                isinstance(i, int) and 0 <= i < 8 for i in self.index):
-            raise ValueError(f"index must list sensor numbers 0..7, got {self.index}")
+        if self.index is not None and (not isinstance(self.index, list) or not self.index or
+                                       not all(type(i) is int and i >= 0 for i in self.index)):
+            raise ValueError(f"index must list sensor numbers (integers >= 0), got {self.index}")
+
+    def bind(self, context: BuildContext) -> None:
+        spec = context.reading(self.reading)
+        if spec is None:
+            return
+        if self.index is not None and max(self.index) >= spec.size:
+            raise ValueError(f"index must list sensor numbers 0..{spec.size - 1} of reading "
+                             f"'{self.reading}', got {self.index}")
+        if self.above is not None:
+            spec.check_bound(self.above, "above")
+        else:
+            spec.check_bound(self.below, "below")
 
     def value(self, percept: Percept) -> float:
-        values = getattr(percept, self.reading)
+        values = percept.readings[self.reading]
         if self.index is not None:
             values = values[self.index]
         x = float(getattr(values, self.reduce)())  # the array method: np.max(a) costs 4x

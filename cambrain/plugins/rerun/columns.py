@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from cambrain.core import StepRecord
+from cambrain.core import Reading, StepRecord
 
 from .scene import ROBOT_COLOR, TRAJECTORY_COLOR, Body, flip
 
@@ -29,9 +29,9 @@ def _getter(names: Sequence[str]):
     return get if len(names) > 1 else (lambda m: (get(m),))
 
 
-def ir_colors(readings: np.ndarray) -> np.ndarray:
-    """0 (nothing seen) -> dim green, 1023 (touching) -> bright red."""
-    t = np.clip(readings.astype(np.float32) / 1023.0, 0.0, 1.0)[..., None]
+def ray_colors(reading: Reading, values: np.ndarray) -> np.ndarray:
+    """Dim green (nothing seen) to bright red (the salient end of the declared range)."""
+    t = reading.stimulus(values).astype(np.float32)[..., None]
     far = np.array([40, 160, 60, 160], dtype=np.float32)
     near = np.array([255, 40, 30, 255], dtype=np.float32)
     return (far + (near - far) * t).astype(np.uint8)
@@ -41,7 +41,10 @@ class StepColumns:
     """Collects one run's per-step values and turns them into rerun columns."""
 
     def __init__(self, sensors: Sequence[str], goals: Sequence[str], behaviors: Sequence[str],
-                 body: Body, dt: float, start: tuple[float, float]) -> None:
+                 readings: Sequence[Reading], body: Body, dt: float,
+                 start: tuple[float, float]) -> None:
+        self.readings = tuple(readings)
+        self._values = _getter([r.name for r in self.readings])
         self.sensors, self.goals, self.behaviors = list(sensors), list(goals), list(behaviors)
         self._props = _getter(self.sensors)
         self._goals = _getter(self.goals)
@@ -55,8 +58,7 @@ class StepColumns:
     def clear(self) -> None:
         self.steps: list[int] = []
         self.times: list[float] = []
-        self.ir: list[np.ndarray] = []
-        self.light: list[np.ndarray] = []
+        self.values: list[tuple[np.ndarray, ...]] = []  # one tuple of readings per step
         self.props: list[tuple[float, ...]] = []
         self.goal_values: list[tuple[float, ...]] = []
         self.traces: list[Mapping[str, float]] = []
@@ -70,8 +72,7 @@ class StepColumns:
         p, d = record.percept, record.decision
         self.steps.append(record.step)
         self.times.append(p.time if p.time > 0 else (record.step + 1) * self.dt)
-        self.ir.append(p.ir)
-        self.light.append(p.light)
+        self.values.append(self._values(p.readings))
         self.props.append(self._props(record.situation.propositions))
         self.goal_values.append(self._goals(record.situation.goals))
         self.traces.append(d.trace)
@@ -91,12 +92,12 @@ class StepColumns:
             rec.send_columns(path, indexes=index,
                              columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
 
-        ir = np.stack(self.ir)
-        light = np.stack(self.light)
-        for i in range(ir.shape[1]):
-            scalars(f"sensors/ir/{i}", ir[:, i])
-        for i in range(light.shape[1]):
-            scalars(f"sensors/light/{i}", light[:, i])
+        series = {}
+        for j, reading in enumerate(self.readings):  # sensors/<reading>/<i>, flattened
+            values = np.stack([v[j] for v in self.values]).reshape(n, -1)
+            series[reading.name] = values
+            for i in range(values.shape[1]):
+                scalars(f"sensors/{reading.name}/{i}", values[:, i])
         props = np.asarray(self.props, dtype=float).reshape(n, len(self.sensors))
         for j, name in enumerate(self.sensors):
             scalars(f"propositions/{name}", props[:, j])
@@ -110,7 +111,7 @@ class StepColumns:
         scalars("robot/motors/right", sc[:, 2])
         scalars("arbiter/selected", [self._index.get(s, -1) for s in self.selected])
         self._send_selection_log(rec)
-        self._send_world(rec, index, sc[:, 3:6], ir)
+        self._send_world(rec, index, sc[:, 3:6], series)
         self.clear()
 
     def _send_traces(self, rec: rr.RecordingStream, index: list[rr.TimeColumn]) -> None:
@@ -146,7 +147,7 @@ class StepColumns:
                 columns=rr.TextLog.columns(text=texts, level=["INFO"] * len(rows)))
 
     def _send_world(self, rec: rr.RecordingStream, index: list[rr.TimeColumn],
-                    poses: np.ndarray, ir: np.ndarray) -> None:
+                    poses: np.ndarray, series: Mapping[str, np.ndarray]) -> None:
         n = len(poses)
         xy, heading = poses[:, :2], poses[:, 2]
         cos, sin = np.cos(heading), np.sin(heading)
@@ -162,20 +163,24 @@ class StepColumns:
         segments = flip(np.stack([prev, xy], axis=1))
         rec.send_columns("world/trajectory", indexes=index, columns=rr.LineStrips2D.columns(
             strips=segments, colors=np.tile(TRAJECTORY_COLOR, (n, 1)), radii=np.full(n, 1.5)))
-        rec.send_columns("world/robot/ir", indexes=index, columns=self._rays(xy, cos, sin, ir))
+        for rays in self.body.rays:
+            rec.send_columns(f"world/robot/{rays.reading.name}", indexes=index,
+                             columns=self._rays(xy, cos, sin, rays,
+                                                series[rays.reading.name]))
 
-    def _rays(self, xy: np.ndarray, cos: np.ndarray, sin: np.ndarray, ir: np.ndarray) -> Any:
+    def _rays(self, xy: np.ndarray, cos: np.ndarray, sin: np.ndarray, rays: Any,
+              values: np.ndarray) -> Any:
         """[steps, sensors] rays from each sensor along its axis, in the world frame."""
-        sx, sy, sa = self.body.ir_poses.T
+        sx, sy, sa = rays.poses.T
         c, s = cos[:, None], sin[:, None]
         ox = xy[:, :1] + c * sx - s * sy
         oy = xy[:, 1:] + s * sx + c * sy
         dx = c * np.cos(sa) - s * np.sin(sa)
         dy = s * np.cos(sa) + c * np.sin(sa)
         start = np.stack([ox, oy], axis=-1)
-        end = start + self.body.ray_length * np.stack([dx, dy], axis=-1)
+        end = start + rays.length * np.stack([dx, dy], axis=-1)
         strips = flip(np.stack([start, end], axis=2)).reshape(-1, 2, 2)
-        k = len(self.body.ir_poses)
-        colors = ir_colors(ir[:, :k]).reshape(-1, 4)
+        k = len(rays.poses)
+        colors = ray_colors(rays.reading, values).reshape(-1, 4)
         return rr.LineStrips2D.columns(strips=strips, colors=colors,
                                        radii=np.full(len(strips), 1.2)).partition([k] * len(xy))

@@ -198,7 +198,8 @@ class RerunLogger:
                 rec.log(f"modules/{b.name}/cells", rr.Image(image), static=True)
         self._columns = StepColumns(
             sensors=list(run.sensors), goals=list(run.goals), behaviors=behaviors,
-            body=Body.from_geometry(geometry), dt=sc.dt, start=(sc.robot.x, sc.robot.y))
+            readings=run.spec.readings,
+            body=Body.from_spec(run.spec, geometry), dt=sc.dt, start=(sc.robot.x, sc.robot.y))
 
     @staticmethod
     def _log_static_series(rec: rr.RecordingStream, behaviors: list[str]) -> None:

@@ -1,5 +1,9 @@
 """The static 2-D scene: the arena, its regions and lamps, and the robot's sensor layout.
 
+The robot is drawn from what its backend declares: its body radius from ``geometry()``
+(``robot_radius``), its sensors from ``spec().readings`` (every reading with ``poses`` and
+a ``reach`` is a ring of range sensors, drawn as rays); nothing here knows a robot.
+
 The rerun 2-D view is y-down while the arena is y-up, so every y coordinate is negated
 here, in one place.
 """
@@ -14,15 +18,10 @@ import attrs
 import numpy as np
 import rerun as rr
 
-from cambrain.core import Arena, Box, Circle
+from cambrain.core import Arena, BackendSpec, Box, Circle, Reading
 
-# (x forward, y left, mm; axis in degrees), Khepera Simulator 2.0 (DESIGN section 5).
-KHEPERA_IR_POSES: tuple[tuple[float, float, float], ...] = (
-    (9.5, 23.0, 90.0), (18.0, 17.5, 45.0), (24.5, 5.5, 0.0), (24.5, -5.5, 0.0),
-    (18.0, -17.5, -45.0), (9.5, -23.0, -90.0), (-23.0, -9.5, 180.0), (-23.0, 9.5, 180.0),
-)
-ROBOT_RADIUS = 27.5  # mm, Khepera I
-IR_RAY_LENGTH = 60.0  # mm: the IR sensors see nothing beyond about 58 mm
+#: The body's radius when the backend's ``geometry()`` has no ``robot_radius``: a dot.
+DEFAULT_RADIUS = 10.0  # mm
 
 WALL_COLOR = (200, 200, 200, 255)
 OBSTACLE_COLOR = (170, 90, 40, 255)
@@ -54,23 +53,34 @@ def shape_outline(shape: Box | Circle) -> np.ndarray:
     return box_outline(shape) if isinstance(shape, Box) else circle_outline(shape)
 
 
-@attrs.frozen
+@attrs.frozen(eq=False)
+class Rays:
+    """A declared reading drawn as rays: ``poses`` [n, 3] x, y (mm), axis (rad), robot frame."""
+
+    reading: Reading
+    poses: np.ndarray
+    length: float
+
+
+@attrs.frozen(eq=False)
 class Body:
-    """What the view needs of the robot: its radius and its IR sensors (robot frame)."""
+    """What the view needs of the robot: its radius and its rays (one set per reading)."""
 
     radius: float
-    ir_poses: np.ndarray  # [n, 3]: x, y (mm), axis (rad)
-    ray_length: float
+    rays: tuple[Rays, ...]
 
     @classmethod
-    def from_geometry(cls, geometry: Mapping[str, Any]) -> Body:
-        """The backend's ``geometry()`` (``ir_sensors`` in degrees, as in DESIGN section 5),
-        falling back to the Khepera's layout for what it does not say."""
-        poses = geometry.get("ir_sensors") or KHEPERA_IR_POSES
-        arr = np.array([tuple(p)[:3] for p in poses], dtype=float).reshape(-1, 3)
-        arr[:, 2] = np.radians(arr[:, 2])
-        return cls(float(geometry.get("robot_radius", ROBOT_RADIUS)), arr,
-                   float(geometry.get("ir_range", IR_RAY_LENGTH)))
+    def from_spec(cls, spec: BackendSpec, geometry: Mapping[str, Any]) -> Body:
+        """The radius from ``geometry()["robot_radius"]``; rays for every reading that
+        declares sensor ``poses`` (degrees) and a ``reach`` (mm)."""
+        rays = []
+        for r in spec.readings:
+            if r.poses is None or r.reach is None or len(r.shape) != 1:
+                continue
+            arr = np.array(r.poses, dtype=float)
+            arr[:, 2] = np.radians(arr[:, 2])
+            rays.append(Rays(r, arr, float(r.reach)))
+        return cls(float(geometry.get("robot_radius", DEFAULT_RADIUS)), tuple(rays))
 
 
 def log_arena(rec: rr.RecordingStream, arena: Arena, geometry: Mapping[str, Any]) -> None:

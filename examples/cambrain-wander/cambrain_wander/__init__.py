@@ -9,13 +9,13 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import MotorCommand, Percept, hookimpl
+from cambrain.core import BuildContext, MotorCommand, Percept, hookimpl
 
 
 @attrs.define
 class Wander:
     """Drive forward and pick a new random curvature every ``every`` steps (seeded); the
-    faster wheel runs at ``speed``, which the robot's limit bounds."""
+    faster wheel runs at ``speed``, which the robot's declared limit bounds."""
 
     speed: float = attrs.field(default=50.0, converter=float)
     every: int = attrs.field(default=20, validator=attrs.validators.ge(1))
@@ -25,10 +25,13 @@ class Wander:
     _count: int = attrs.field(default=0, init=False)
 
     def __attrs_post_init__(self) -> None:
-        if not 0 < self.speed <= 80:
-            raise ValueError(f"speed must be in (0, 80] mm/s, got {self.speed}")
+        if not self.speed > 0:
+            raise ValueError(f"speed must be > 0 mm/s, got {self.speed}")
         if not 0 <= self.max_turn <= 1:
             raise ValueError(f"max_turn must be in [0, 1], got {self.max_turn}")
+
+    def bind(self, context: BuildContext) -> None:
+        context.check_speeds(self, "speed")  # the backend's spec().action.max_speed
 
     def reset(self, rng: np.random.Generator) -> None:
         self._rng, self._turn, self._count = rng, 0.0, 0
