@@ -310,3 +310,50 @@ class _Wrapper:
 
     def geometry(self):
         return self.inner.geometry()
+
+
+# --- modules read the spec -------------------------------------------------------------
+
+def _context(spec: BackendSpec, base_dir: Path = ROOT):
+    from cambrain.core import Arena, BuildContext, RobotSpec
+
+    return BuildContext(arena=Arena(1000, 1000), robot=RobotSpec(100, 100, 0.0), dt=0.1,
+                        seed=1, base_dir=base_dir, spec=spec)
+
+
+def test_braitenberg_weights_from_the_declared_poses_are_the_khepera_baselines():
+    """The weights the modules had written out for the Khepera's ring, derived now."""
+    from cambrain.plugins.khepera.spec import khepera_spec
+    from cambrain.plugins.programmed.braitenberg import AvoidObstacle, FollowLight
+
+    avoid, follow = AvoidObstacle(), FollowLight()
+    avoid.bind(_context(khepera_spec()))
+    follow.bind(_context(khepera_spec()))
+    np.testing.assert_allclose(avoid._weights, [0.5, 0.8, 1.0, -1.0, -0.8, -0.5, 0.0, 0.0])
+    assert avoid._front.tolist() == [False, True, True, True, True, False, False, False]
+    left, right, back = follow._sides
+    np.testing.assert_allclose(left, [0.5, 1.0, 1.0, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(right, [0, 0, 0, 1.0, 1.0, 0.5, 0, 0])
+    assert back.tolist() == [False] * 6 + [True, True]
+
+
+def test_a_codi_module_scales_its_inputs_by_the_declared_range():
+    """The same module on a backend whose IR reads twice as high acts the same on doubled
+    readings: the scale is the spec's, not a number in the codi plugin."""
+    from cambrain.plugins.codi.behavior import CoDiModule
+    from cambrain.plugins.khepera.spec import khepera_spec
+
+    khepera = khepera_spec()
+    doubled = attrs.evolve(khepera, readings=(
+        attrs.evolve(khepera.reading("ir"), high=2 * khepera.reading("ir").high),
+        khepera.reading("light")))
+    commands = []
+    for spec, scale in ((khepera, 1), (doubled, 2)):
+        module = CoDiModule("avoid_obstacle")
+        module.bind(_context(spec))
+        module.reset(np.random.default_rng(0))
+        ir = np.array([0, 100, 400, 900, 1000, 300, 0, 0]) * scale
+        p = Percept({"ir": ir, "light": np.full(8, 500)}, battery=1.0, battery_max=1.0)
+        commands.append([module.act(p) for _ in range(5)])
+    assert commands[0] == commands[1]
+    assert module.max_speed == khepera.max_speed  # the backend's limit by default

@@ -41,7 +41,9 @@ MAX_GROWTH_WORK = 1 << 24
 MAX_STEPS_PER_ACTION = 1024
 #: cells x signalling steps per control step (about 0.1 s per control step at 50 ns a cell)
 MAX_SIGNAL_WORK = 1 << 21
-#: a module's inputs read the robot's ring of 8 IR or light sensors (``Percept.ir``/``light``)
+#: input cells of a module file: one per value of the reading it takes; the module file
+#: format fixes the Khepera's ring of 8 for now (a bound module is also checked against the
+#: backend's declared reading, so another robot's reading size is refused by name)
 N_SENSORS = 8
 
 
