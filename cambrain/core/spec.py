@@ -81,8 +81,10 @@ class Reading:
 
     def stimulus(self, values: np.ndarray) -> np.ndarray:
         """Values -> [0, 1], 1 at the salient end of the range."""
-        r = (np.asarray(values, dtype=np.float64) - self.low) / (self.high - self.low)
-        return np.clip(r if self.salient == "high" else 1.0 - r, 0.0, 1.0)
+        v = np.asarray(values, dtype=np.float64)
+        span = self.high - self.low
+        r = (v - self.low) / span if self.salient == "high" else (self.high - v) / span
+        return np.clip(r, 0.0, 1.0)
 
     def check_bound(self, value: float, what: str = "bound") -> None:
         """Refuse a threshold the reading can never cross (outside [low, high])."""
