@@ -51,7 +51,7 @@ def test_a_url_with_no_viewer_keeps_the_run_and_says_why(tmp_path, capsys):
 def test_evolve_flags_are_checked_with_the_limits_they_have(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["evolve", "avoid_obstacle", "--population", "1", "--generations", "1"]) == 2
-    assert "population must be >= 2, got 1" in capsys.readouterr().err
+    assert "population must be in 2..10,000, got 1" in capsys.readouterr().err
     assert main(["evolve", "avoid_obstacle", "--population", "4", "--generations", "1",
                  "--param", "crossed=maybe"]) == 2
     assert "evolve avoid_obstacle: --param crossed: must be true or false, got 'maybe'" \

@@ -25,6 +25,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from cambrain.core import CambrainError
+from cambrain.core.atomic import replaceable
 
 
 def why_not_writable(path: Path, exc: OSError) -> str:
@@ -67,6 +68,10 @@ def check_writable(path: str | Path, flag: str) -> Path:
     out = Path(path)
     if out.is_dir():
         raise CambrainError(f"{flag} {path}: is a folder; give a file name")
+    try:
+        out = replaceable(out)
+    except CambrainError as exc:
+        raise CambrainError(f"{flag} {exc}") from None
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".probe", dir=out.parent)

@@ -4,10 +4,33 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
+
+from .errors import CambrainError
+from .limits import FILE_KINDS
+
+
+def replaceable(path: str | Path) -> Path:
+    """The file a replacing writer may put at ``path``: the target of a symbolic link
+    (replacing the link would cut it), and only a regular file or a new name, because
+    renaming over a device, FIFO, socket or folder destroys something that is not ours
+    (``--out /dev/full`` would replace the device node). Raises CambrainError."""
+    target = Path(path)
+    if target.is_symlink():
+        target = Path(os.path.realpath(target))
+    try:
+        mode = os.stat(target).st_mode
+    except OSError:  # nothing there, or no way there: the writer itself says why
+        return target
+    if not stat.S_ISREG(mode):
+        kind = FILE_KINDS.get(stat.S_IFMT(mode), "not a regular file")
+        raise CambrainError(f"{path} is {kind}, not a regular file: give a file name "
+                            f"to write (nothing was replaced)")
+    return target
 
 
 @contextlib.contextmanager
@@ -18,7 +41,7 @@ def atomic_open(path: str | Path, mode: str = "wb", *, exclusive: bool = False) 
     place, so of two writers racing for one name exactly one wins and the other gets
     ``FileExistsError`` (nothing is replaced).
     """
-    path = Path(path)
+    path = replaceable(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:

@@ -65,7 +65,7 @@ class InputRefused(ValueError):
     """An input is over a limit or not text; the message says which and what is allowed."""
 
 
-_KIND = {stat.S_IFDIR: "a directory", stat.S_IFIFO: "a FIFO (named pipe)",
+FILE_KINDS = {stat.S_IFDIR: "a directory", stat.S_IFIFO: "a FIFO (named pipe)",
          stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device",
          stat.S_IFSOCK: "a socket"}
 
@@ -78,7 +78,7 @@ def read_bounded(path: str | Path, limit: int = MAX_FILE_BYTES) -> bytes:
     try:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
-            kind = _KIND.get(stat.S_IFMT(info.st_mode), "not a regular file")
+            kind = FILE_KINDS.get(stat.S_IFMT(info.st_mode), "not a regular file")
             raise InputRefused(f"is {kind}, not a regular file")
         if info.st_size > limit:
             raise InputRefused(f"is {info.st_size:,} bytes; the limit is {limit:,} bytes")

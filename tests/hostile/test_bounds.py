@@ -30,3 +30,47 @@ CASES = [
 def test_refused(case, tmp_path):
     answer = run_case(case, tmp_path)
     assert len(answer.stderr) < 1000
+
+
+CASES += [
+    HostileCase("evolve population of 10^8", (
+        "evolve", "avoid_obstacle", "--population", "100000000", "--generations", "1"),
+        expect=("population", "10,000")),
+    HostileCase("evolve generations of 10^8", (
+        "evolve", "avoid_obstacle", "--generations", "100000000"), expect=("generations",)),
+]
+
+
+@pytest.mark.parametrize("argv", [
+    ("sweep", str(ARENAS / "simple-programmed.toml"), "--seeds", "0:1", "--steps", "5",
+     "--out", "{target}"),
+    ("evolve", "avoid_obstacle", "--population", "4", "--generations", "1", "--param",
+     "steps=5", "--param", "starts=1", "--out", "{target}", "--force"),
+    ("run", str(ARENAS / "simple-programmed.toml"), "--steps", "5", "--rerun", "{target}"),
+], ids=["sweep --out", "evolve --out", "run --rerun"])
+def test_a_writer_never_replaces_a_fifo(argv, tmp_path):
+    """Outputs are renamed into place; renaming over a FIFO (or a device: --out /dev/full)
+    would destroy it, so anything but a regular file or a new name is refused."""
+    import os
+    import stat
+
+    from .harness import assert_refused, cambrain
+
+    target = tmp_path / "out.rrd"
+    os.mkfifo(target)
+    answer = cambrain([a.format(target=target) for a in argv], tmp_path)
+    assert_refused(answer, "FIFO")
+    assert stat.S_ISFIFO(os.lstat(target).st_mode)
+
+
+def test_a_writer_writes_through_a_symbolic_link(tmp_path):
+    from .harness import cambrain
+
+    target, link = tmp_path / "elsewhere" / "results.csv", tmp_path / "results.csv"
+    target.parent.mkdir()
+    target.write_text("old\n")
+    link.symlink_to(target)
+    answer = cambrain(["sweep", str(ARENAS / "simple-programmed.toml"), "--seeds", "0:1",
+                       "--steps", "5", "--out", str(link)], tmp_path)
+    assert answer.code == 0, answer.describe()
+    assert link.is_symlink() and target.read_text().startswith("seed")

@@ -56,6 +56,12 @@ def _positive(instance: Any, attribute: attrs.Attribute, value: int) -> None:
         raise ValueError(f"{attribute.name} must be >= 1, got {value}")
 
 
+#: Bounds that keep one run's memory and checkpoint small: a population of 10,000 modules of
+#: the largest module file allows (16,384 cells) is 164 MB of genomes.
+MAX_POPULATION = 10_000
+MAX_GENERATIONS = 1_000_000
+
+
 @attrs.frozen
 class GAConfig:
     population: int = attrs.field(default=40)
@@ -65,8 +71,12 @@ class GAConfig:
     chunk: int = attrs.field(default=8, validator=_positive)
 
     def __attrs_post_init__(self) -> None:
-        if self.population < 2:
-            raise ValueError(f"population must be >= 2, got {self.population}")
+        if not 2 <= self.population <= MAX_POPULATION:
+            raise ValueError(f"population must be in 2..{MAX_POPULATION:,}, got "
+                             f"{self.population:,}")
+        if self.generations > MAX_GENERATIONS:
+            raise ValueError(f"generations must be in 1..{MAX_GENERATIONS:,}, got "
+                             f"{self.generations:,}")
         if not 0.0 <= self.mutation_rate <= 1.0:
             raise ValueError(f"mutation_rate must be in [0, 1], got {self.mutation_rate}")
 

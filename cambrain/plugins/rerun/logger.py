@@ -19,6 +19,7 @@ from typing import Any
 import rerun as rr
 
 from cambrain.core import CambrainError, RunResult, StepRecord, hookimpl
+from cambrain.core.atomic import replaceable
 
 from .blueprint import run_blueprint
 from .cells import cell_image
@@ -72,6 +73,11 @@ class RecordingFile:
         if self.path.is_dir():
             raise CambrainError(f"cannot write the recording {self.path}: it is a folder; "
                                 f"give a FILE.rrd path with --rerun, or --no-rerun")
+        try:  # write through a link, never over a device or FIFO
+            self.path = replaceable(self.path)
+        except CambrainError as exc:
+            raise CambrainError(f"cannot write the recording: {exc}") from None
+        self.partial = self.path.with_name(f".{self.path.name}.partial")
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._fd = self._lock()
