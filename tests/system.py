@@ -13,6 +13,7 @@ import ctypes
 import ctypes.util
 import json
 import os
+import signal
 from pathlib import Path
 
 VULKAN_PACKAGE = "mesa-vulkan-drivers"
@@ -58,3 +59,12 @@ def vulkan_missing() -> str | None:
         where = ", ".join(ICD_DIRS)
         return f"no Vulkan driver for the headless rerun viewer (no ICD in {where}): {hint}"
     return None
+
+
+def default_signals() -> None:
+    """``preexec_fn`` for a child a test will signal: SIGINT and SIGTERM at their defaults,
+    as a terminal starts a program. A test run started in the background (``cmd &`` in a
+    script) ignores SIGINT, children inherit that, and cambrain keeps a signal that was
+    ignored when it started ignored, so a test's Ctrl-C would not arrive."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)

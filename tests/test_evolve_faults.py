@@ -21,6 +21,7 @@ from cambrain.plugins.codi.checkpoint import CheckpointError, load_checkpoint
 
 from .conftest import ARENAS
 from .net import unavailable
+from .system import default_signals
 
 #: About half a second a generation: a signal sent after generation 1 finds the run busy.
 SHORT = ["avoid_obstacle", "--population", "8", "--generations", "8", "--seed", "2",
@@ -41,7 +42,7 @@ def start(*args: str, cwd: Path) -> subprocess.Popen:
     """The CLI in a session of its own (so a test can clean up the whole group)."""
     return subprocess.Popen([sys.executable, "-m", "cambrain.cli", *args], cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=default_signals)
 
 
 @contextlib.contextmanager

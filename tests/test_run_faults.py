@@ -29,6 +29,7 @@ from cambrain.core import History, build, default_registry, hookimpl, load_scena
 from cambrain.plugins.rerun import RerunLogger
 
 from .conftest import ARENAS
+from .system import default_signals
 from .test_rerun_recording import read_recording
 
 SIMPLE = ARENAS / "simple.toml"
@@ -38,7 +39,8 @@ LONG = "1000000"  # steps: far more than any test waits for
 
 def start(*args: str, cwd: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "cambrain.cli", *args], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals)
 
 
 def finish(proc: subprocess.Popen, timeout: float = 60) -> tuple[int, str, str]:

@@ -18,6 +18,7 @@ import pytest
 from cambrain.core import build, load_scenario
 from cambrain.plugins.khepera_serial.testing import cambrain_argv, registry, start_emulator
 from tests.conftest import ARENAS
+from tests.system import default_signals
 
 SIMPLE = ARENAS / "simple.toml"
 TCP = ("--listen", "tcp://127.0.0.1:0", "--unthrottled")
@@ -87,7 +88,7 @@ def client(port: str, steps: int, tmp_path: Path, *sets: str) -> subprocess.Pope
                          "--set", "scenario.dt=0.02", "--set", "backend.timeout=0.3",
                          "--steps", str(steps), *[a for s in sets for a in ("--set", s)])
     return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            stdin=subprocess.DEVNULL, cwd=tmp_path)
+                            stdin=subprocess.DEVNULL, cwd=tmp_path, preexec_fn=default_signals)
 
 
 def wait_for_lines(log: Path, n: int, client: subprocess.Popen, timeout: float = 60.0) -> None:
