@@ -25,23 +25,17 @@ from cambrain.core.types import KHEPERA_SPEED_UNIT, MotorCommand, Percept
 from .protocol import to_units
 
 _ADDRESS = re.compile(r'backend\.port = "([^"]+)"')
-PLUGIN = "cambrain.plugins.khepera_serial"
-#: ``python -c`` code running the ``cambrain`` CLI with this plugin among the built-ins
-#: (needed until the core lists it in BUILTIN_PLUGINS; harmless after)
-_CLIENT = ("import sys; import cambrain.core.registry as r; "
-           "r._default = r.Registry(builtins=tuple(dict.fromkeys((*r.BUILTIN_PLUGINS, "
-           f"{PLUGIN!r})))); from cambrain.cli import main; sys.exit(main(sys.argv[1:]))")
 
 
 def registry() -> Any:
-    """A registry of the built-in plugins and this one."""
-    from cambrain.core.registry import BUILTIN_PLUGINS, Registry
-    return Registry(builtins=tuple(dict.fromkeys((*BUILTIN_PLUGINS, PLUGIN))))
+    """A fresh registry of the installed plugins (this one is built in)."""
+    from cambrain.core.registry import Registry
+    return Registry()
 
 
 def cambrain_argv(*args: str) -> list[str]:
-    """argv running ``cambrain ARGS`` with this plugin registered."""
-    return [sys.executable, "-c", _CLIENT, *args]
+    """argv running ``cambrain ARGS`` in a child process."""
+    return [sys.executable, "-m", "cambrain.cli", *args]
 
 
 @attrs.define
