@@ -17,7 +17,7 @@ import sys
 import threading
 import traceback
 from collections.abc import Iterator, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from cambrain.core import CambrainError
 from cambrain.core.run import Terminated, request_stop
@@ -30,8 +30,22 @@ COMMANDS = [run_cmd, check_cmd, evolve_cmd, sweep_cmd, plugins_cmd, emulate_cmd]
 EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the project's answer to bad input: one ``error:`` line naming the
+    command and what was wrong (shortened if it echoes a huge value), one line saying where
+    the help is, exit 2; not argparse's usage block (subcommands inherit this class)."""
+
+    def error(self, message: str) -> NoReturn:
+        if len(message) > _LONGEST_MESSAGE:
+            message = f"{message[:_LONGEST_MESSAGE - 5]} ...{message[-1]}"
+        self.exit(2, f"error: {self.prog}: {message}\n(see: {self.prog} --help)\n")
+
+
+_LONGEST_MESSAGE = 300
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="cambrain",
         description="Behaviour coordination for a simulated Khepera: CoDi modules, MASM, rerun.")
     p.add_argument("--debug", action="store_true", help="show tracebacks for errors")

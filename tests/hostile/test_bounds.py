@@ -74,3 +74,17 @@ def test_a_writer_writes_through_a_symbolic_link(tmp_path):
                        "--steps", "5", "--out", str(link)], tmp_path)
     assert answer.code == 0, answer.describe()
     assert link.is_symlink() and target.read_text().startswith("seed")
+
+
+CASES += [  # command-line syntax: one error line and where the help is, not a usage block
+    HostileCase("--steps not a number", ("run", SIMPLE, "--steps", "abc"),
+                expect=("cambrain run", "--steps", "abc", "--help")),
+    HostileCase("--steps in exponent form", ("run", SIMPLE, "--steps", "1e3"),
+                expect=("--steps",)),
+    HostileCase("sweep without --seeds", ("sweep", SIMPLE), expect=("--seeds",)),
+    HostileCase("a 5000-digit --seed is not echoed whole", ("run", SIMPLE, "--seed", "9" * 5000),
+                expect=("--seed",)),
+    HostileCase("an unknown command", ("frobnicate",), expect=("frobnicate", "run")),
+    HostileCase("emulate without --listen or --pty", ("emulate", SIMPLE),
+                expect=("--listen", "--pty")),
+]
