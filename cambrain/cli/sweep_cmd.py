@@ -8,6 +8,7 @@ import csv
 import datetime
 import itertools
 import math
+import os
 import re
 import sys
 import tomllib
@@ -29,7 +30,7 @@ from cambrain.core import (
     run_scenario,
 )
 from cambrain.core.atomic import atomic_open
-from cambrain.core.executors import InlineExecutor, make_executor
+from cambrain.core.executors import DASK_LOST_AFTER, InlineExecutor, make_executor
 from cambrain.core.limits import InputRefused, check_text_depth
 from cambrain.core.run import Terminated
 from cambrain.core.tables import show
@@ -62,6 +63,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--workers", type=int, metavar="N",
                        help="run on a local pool of N processes")
     where.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster")
+    p.add_argument("--dask-timeout", type=float, default=DASK_LOST_AFTER, metavar="SECONDS",
+                   help="give up after this long without Dask workers or scheduler "
+                        f"(default {DASK_LOST_AFTER:g}; an unreachable scheduler is "
+                        "reported within 5 s)")
     p.add_argument("--out", default="results.csv", metavar="FILE",
                    help="CSV file with one row per run (default: results.csv; an existing "
                         "file is overwritten). Ctrl-C or SIGTERM stops the sweep and keeps "
@@ -70,6 +75,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true",
                    help="print the runs and the summary as JSON instead of a table")
     p.set_defaults(func=run)
+
+
+#: The most runs one sweep may have (seeds x combinations of --set values): counted before
+#: any run is enumerated, so ``--seeds 0:1000000000000`` is refused at once.
+MAX_RUNS = 100_000
+
+
+def check_run_count(seeds: range, grid: list[tuple[str, list[Any]]]) -> int:
+    """The number of runs, or CambrainError if it is above :data:`MAX_RUNS`."""
+    combos = math.prod(len(values) for _, values in grid)
+    n = len(seeds) * combos
+    if n > MAX_RUNS:
+        raise CambrainError(f"sweep: {len(seeds):,} seeds x {combos:,} combinations of --set "
+                            f"values = {n:,} runs; at most {MAX_RUNS:,} runs are allowed")
+    return n
 
 
 def parse_seeds(text: str) -> range:
@@ -188,13 +208,18 @@ def run(args: argparse.Namespace) -> int:
     if args.steps is not None and "scenario.max_steps" in keys:
         raise CambrainError("--steps sets scenario.max_steps for every run: sweep "
                             "scenario.max_steps without --steps")
+    check_run_count(seeds, grid)
     out = check_writable(args.out, "--out")
+    if same_file(out, Path(args.scenario)):
+        raise CambrainError(f"--out {args.out}: is the scenario file itself; choose another "
+                            "--out")
     jobs = _jobs(args, grid, seeds)
     rows: list[dict[str, Any] | None] = [None] * len(jobs)
     show = not args.json and sys.stderr.isatty()
     stopped = None
     try:  # leaving the executor by an exception cancels what is queued, kills the workers
-        with make_executor(args.workers, args.dask) as ex, Progress(
+        with make_executor(args.workers, args.dask, lost_after=args.dask_timeout) as ex, \
+                Progress(
                 TextColumn("[bold]sweep[/bold]"), BarColumn(), MofNCompleteColumn(),
                 TimeElapsedColumn(), console=err_console, disable=not show) as progress:
             bar = progress.add_task("runs", total=len(jobs))
@@ -218,6 +243,15 @@ def run(args: argparse.Namespace) -> int:
               f"'{NOT_RUN}' or '{stopped}'", file=sys.stderr)
         return EXIT_BY_STOP[stopped]
     return code
+
+
+def same_file(a: Path, b: Path) -> bool:
+    """``a`` and ``b`` name one file (by inode if both exist, else by resolved path)."""
+    try:
+        return (a.exists() and b.exists() and os.path.samefile(a, b)) or \
+            a.resolve() == b.resolve()
+    except OSError:
+        return False
 
 
 def _jobs(args: argparse.Namespace, grid: list, seeds: range) -> list[Job]:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import logging
-import math
 import multiprocessing
 import os
 import signal
@@ -36,6 +35,11 @@ from .errors import CambrainError
 DASK_LOST_AFTER = 30.0
 DASK_POLL = 1.0  # seconds between looks at the cluster
 DASK_ASK = 5.0  # seconds one look may wait for the scheduler
+#: Seconds the first connection to a scheduler may take (at most the timeout given): an
+#: address nothing answers at is reported within seconds, not after ``lost_after``.
+DASK_CONNECT = 5.0
+#: The largest ``--dask-timeout`` (seconds): an hour without a cluster is lost.
+DASK_MAX_TIMEOUT = 3600.0
 
 
 class ClusterLost(CambrainError):
@@ -144,13 +148,14 @@ def _watch_lifeline(lifeline: Connection) -> None:
 # --- Dask -----------------------------------------------------------------------------------
 @contextlib.contextmanager
 def _dask_executor(address: str, lost_after: float) -> Iterator[DaskExecutor]:
-    if not 0 < lost_after < math.inf:
-        raise CambrainError(f"--dask-timeout must be > 0 seconds, got {lost_after:g}")
+    if not 0 < lost_after <= DASK_MAX_TIMEOUT:
+        raise CambrainError(f"--dask-timeout must be > 0 and at most {DASK_MAX_TIMEOUT:g} "
+                            f"seconds, got {lost_after:g}")
     from distributed import Client
 
     with _quiet("distributed"), _quiet("tornado"):  # ClusterLost says it once
         try:
-            client = Client(address, timeout=lost_after)
+            client = Client(address, timeout=min(lost_after, DASK_CONNECT))
         except (OSError, TimeoutError, ValueError) as exc:
             raise CambrainError(f"--dask {address}: cannot reach the scheduler: {exc}") from None
         executor = DaskExecutor(client, address, lost_after)
