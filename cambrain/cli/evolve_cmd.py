@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -16,7 +17,8 @@ from cambrain.core.executors import DASK_LOST_AFTER
 from cambrain.core.factories import accepted_parameters, instantiate
 from cambrain.core.scenario import parse_override
 
-from .output import check_plot_path, console, err_console, print_json
+from .output import check_plot_path, check_writable, console, err_console, print_json
+from .sweep_cmd import same_file
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -60,6 +62,37 @@ def make_task(name: str, params: dict[str, Any]) -> Any:
         raise CambrainError(f"evolve {name}: {where}{exc.detail}") from None
 
 
+#: Robots simulated at once (population x starts): the batch's memory is about 1 kB each.
+MAX_ROBOTS = 1_000_000
+
+
+def _check_task(name: str, task: Any, config: Any) -> None:
+    """What evaluating the task builds, built once now: too many robots, or a parameter
+    the simulator refuses (``max_speed = 1e12``), is an error naming it, not a traceback
+    at the first generation."""
+    from cambrain.plugins.khepera import KheperaBatch, Noise
+
+    starts = getattr(task, "starts", 1)
+    if config.population * starts > MAX_ROBOTS:
+        raise CambrainError(f"evolve {name}: --population {config.population:,} x --param "
+                            f"starts={starts:,} = {config.population * starts:,} robots; at "
+                            f"most {MAX_ROBOTS:,} are simulated at once")
+    if not hasattr(task, "io"):  # a plugin's task: it checks its own parameters
+        return
+    try:
+        task.io()
+        arena = task.arena()
+        task.start_poses(arena, np.random.default_rng(0))
+        KheperaBatch(arena, 1, noise=Noise(task.noise_ir, task.noise_light, 0.0),
+                     max_speed=task.max_speed)
+    except (ValueError, CambrainError) as exc:
+        message = " ".join(str(exc).split())
+        param = next((p for p in sorted(task.describe(), key=len, reverse=True)
+                      if message.startswith(p)), None)
+        where = f"--param {param}: " if param else ""
+        raise CambrainError(f"evolve {name}: {where}{message}") from None
+
+
 def _given(args: argparse.Namespace) -> dict[str, Any]:
     return {field: getattr(args, flag) for flag, field in GA_FLAGS.items()
             if getattr(args, flag) is not None}
@@ -95,7 +128,36 @@ def _start(args: argparse.Namespace) -> tuple[Any, Any]:
                             "object")
     accepted = accepted_parameters(default_registry().factory("tasks", args.task)) or ()
     saved_params = {k: v for k, v in task_params.items() if k in accepted}
+    try:  # the saved parameters are checked exactly as the command line's
+        _check_task(args.task, make_task(args.task, saved_params), saved)
+    except CambrainError as exc:
+        raise CambrainError(f"checkpoint {args.resume}: meta.json 'task_params': "
+                            f"{exc}") from None
     return make_task(args.task, {**saved_params, **params}), saved
+
+
+def _check_outputs(args: argparse.Namespace, out: Path, checkpoint: Path) -> None:
+    """Each output can be written (a folder, a device or a folder that is a file is named
+    with its flag), and no two outputs (nor an output and the checkpoint resumed from, but
+    the checkpoint itself) are one file: the last writer would destroy the others."""
+    check_writable(out, "--out")
+    check_writable(checkpoint, "--checkpoint")
+    named = [("--out", out), ("--checkpoint", checkpoint)]
+    if args.plot:
+        if Path(args.plot).is_dir():
+            raise CambrainError(f"--plot {args.plot}: is a folder; give a file name "
+                                "(e.g. fitness.png)")
+        check_plot_path(args.plot)
+        named.append(("--plot", Path(args.plot)))
+    if args.resume:
+        named.append(("--resume", Path(args.resume)))
+    for i, (flag_a, a) in enumerate(named):
+        for flag_b, b in named[i + 1:]:
+            if {flag_a, flag_b} == {"--checkpoint", "--resume"}:
+                continue  # a resumed run goes on writing its own checkpoint
+            if same_file(a, b):
+                raise CambrainError(f"{flag_a} {a} and {flag_b} {b} are one file; give each "
+                                    "output its own name")
 
 
 def _refuse_overwrite(args: argparse.Namespace, out: Path, checkpoint: Path) -> bool:
@@ -171,16 +233,12 @@ def run(args: argparse.Namespace) -> int:
     from cambrain.plugins.codi.evolve import Evolution
 
     task, config = _start(args)
+    _check_task(args.task, task, config)
     out = Path(args.out or f"runs/{args.task}-seed{config.seed}.json")
     checkpoint = Path(args.checkpoint or args.resume
                       or f"runs/{args.task}-seed{config.seed}.ckpt.npz")
-    for path in (out, checkpoint):  # fail now, not after the run
-        if path.is_dir():
-            raise CambrainError(f"{path}: is a folder; give a file name")
-        path.parent.mkdir(parents=True, exist_ok=True)
+    _check_outputs(args, out, checkpoint)  # fail now, not after the run
     replace = _refuse_overwrite(args, out, checkpoint)
-    if args.plot:
-        check_plot_path(args.plot)
     argv = [a for a in args.argv if a != "--debug"]
     command = "cambrain " + " ".join(shlex.quote(a) for a in argv)
     if args.resume:

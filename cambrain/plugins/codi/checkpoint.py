@@ -180,7 +180,37 @@ def _meta(raw: bytearray, path: Path) -> dict[str, Any]:
     if meta.get("format") != FORMAT:
         raise CheckpointError(path, f"is format {meta.get('format')!r}; this cambrain reads "
                                     f"format {FORMAT}")
+    _check_numbers(meta, "", path)
     return meta
+
+
+#: Every integer in meta.json is a 64-bit seed or count (but the 128-bit words of the
+#: generator's state under ``rng``); every float (fitness, seconds, rates) is finite and at
+#: most this in size: a forged 10**400 is refused at load.
+MAX_META_INT = 2**63 - 1
+MAX_RNG_INT = 2**128 - 1
+MAX_META_FLOAT = 1e12
+
+
+def _check_numbers(value: Any, key: str, path: Path) -> None:
+    """Range-check every number of the metadata (its nesting is bounded by the parser)."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_numbers(v, f"{key}.{k}" if key else str(k), path)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _check_numbers(v, f"{key}[{i}]", path)
+    elif isinstance(value, bool):
+        return
+    elif isinstance(value, int):
+        rng = key == "rng" or key.startswith("rng.")
+        if not -MAX_META_INT <= value <= (MAX_RNG_INT if rng else MAX_META_INT):
+            raise CheckpointError(path, f"meta.json '{key}': an integer of "
+                                        f"{len(str(abs(value)))} digits; allowed: at most "
+                                        f"{'2^128' if rng else '2^63'} - 1 in size")
+    elif isinstance(value, float) and not abs(value) <= MAX_META_FLOAT:
+        raise CheckpointError(path, f"meta.json '{key}': {value:g} is out of range; allowed: "
+                                    f"a finite number at most {MAX_META_FLOAT:g} in size")
 
 
 def _array(raw: bytearray, path: Path, name: str) -> np.ndarray:

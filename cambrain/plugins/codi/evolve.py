@@ -60,13 +60,20 @@ def _positive(instance: Any, attribute: attrs.Attribute, value: int) -> None:
 #: the largest module file allows (16,384 cells) is 164 MB of genomes.
 MAX_POPULATION = 10_000
 MAX_GENERATIONS = 1_000_000
+#: Seeds are what a scenario's ``scenario.seed`` allows (the module file records it).
+MAX_SEED = 2**63 - 1
+
+
+def _seed(instance: Any, attribute: attrs.Attribute, value: int) -> None:
+    if not 0 <= value <= MAX_SEED:
+        raise ValueError(f"seed must be in 0..{MAX_SEED} (2^63 - 1), got {value}")
 
 
 @attrs.frozen
 class GAConfig:
     population: int = attrs.field(default=40)
     generations: int = attrs.field(default=30, validator=_positive)
-    seed: int = attrs.field(default=0, validator=attrs.validators.ge(0))
+    seed: int = attrs.field(default=0, validator=_seed)
     mutation_rate: float = 0.01
     chunk: int = attrs.field(default=8, validator=_positive)
 

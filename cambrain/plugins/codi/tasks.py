@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import numbers
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ from .chromosome import Chromosome, mutate, random_segments
 from .controller import Controller
 from .growth import grow
 from .io_mapping import IOMapping
+from .limits import MAX_STEPS_PER_ACTION, signal_problem, space_problem
 from .module_file import ModuleFile, save_module
 
 #: The room the tasks train in unless a scenario file is given: walls, blocks and pillars
@@ -40,10 +42,38 @@ TRAINING_ARENA = Arena(
 
 
 def _space(value: Any) -> tuple[int, ...]:
-    space = tuple(int(v) for v in value)
-    if len(space) not in (2, 3) or min(space) < 4 or math.prod(space) > 64**3:
-        raise ValueError(f"space must be 2 or 3 sizes >= 4 (at most 64^3 cells), got {value}")
+    """2 or 3 integer sizes >= 4, within a module file's cell limit (:mod:`.limits`)."""
+    try:
+        space = tuple(_whole(v) for v in value)
+    except TypeError:
+        space = ()
+    if (len(space) not in (2, 3) or not all(isinstance(v, int) for v in space)
+            or min(space) < 4):
+        raise ValueError(f"space must be 2 or 3 integer sizes >= 4, got {value!r}")
+    if (problem := space_problem(space)) is not None:
+        raise ValueError(f"space {problem}")
     return space
+
+
+def _whole(value: Any) -> Any:
+    """An integer as ``int`` (numpy's too); anything else unchanged, for the validator to
+    refuse (``int(5.5)`` or ``int("5")`` would accept what is not an integer)."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        return int(value)
+    return value
+
+
+def _count(low: int, high: int):
+    def check(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
+        if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+            raise ValueError(f"{attribute.name} must be an integer in {low:,}..{high:,}, "
+                             f"got {value!r}")
+    return check
+
+
+#: Steps of one episode and episodes per individual: the cost of one evaluation.
+MAX_STEPS = 100_000
+MAX_STARTS = 1_000
 
 
 def _at_least(low: float):
@@ -83,9 +113,10 @@ class CoDiTask:
     """Shared machinery: genome <-> chromosome, batched episodes, module files."""
 
     space: tuple[int, ...] = attrs.field(default=(12, 12), converter=_space)
-    steps: int = attrs.field(default=300, converter=int, validator=_at_least(1))
-    starts: int = attrs.field(default=3, converter=int, validator=_at_least(1))
-    steps_per_action: int = attrs.field(default=12, converter=int, validator=_at_least(1))
+    steps: int = attrs.field(default=300, converter=_whole, validator=_count(1, MAX_STEPS))
+    starts: int = attrs.field(default=3, converter=_whole, validator=_count(1, MAX_STARTS))
+    steps_per_action: int = attrs.field(default=12, converter=_whole,
+                                        validator=_count(1, MAX_STEPS_PER_ACTION))
     neuron_density: float = attrs.field(default=0.04, converter=float, validator=_fraction)
     inhibitory_fraction: float = attrs.field(default=0.3, converter=float,
                                              validator=_fraction)
@@ -101,6 +132,10 @@ class CoDiTask:
 
     name = "codi"
     reading = "ir"
+
+    def __attrs_post_init__(self) -> None:  # the module it makes must pass check
+        if (problem := signal_problem(self.space, self.steps_per_action)) is not None:
+            raise ValueError(f"steps_per_action is too large: {problem}")
 
     # --- what the GA needs ---------------------------------------------------------------
     @property
