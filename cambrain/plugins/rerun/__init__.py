@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from cambrain.core import CambrainError
+
 from .blueprint import run_blueprint
 from .logger import DEFAULT_SINK, RecordingFile, RerunLogger, sink_kind
 
@@ -20,7 +22,38 @@ def logger_for_cli(scenario: Any, rerun_arg: str | None) -> RerunLogger:
     Nothing is opened yet: ``RerunLogger.claim`` checks and takes a file before the run."""
     if rerun_arg is None:
         return RerunLogger(f"runs/{scenario.name}-seed{scenario.seed}.rrd")
-    return RerunLogger(rerun_arg)
+    logger = RerunLogger(rerun_arg)
+    if logger.kind == "url":
+        check_reachable(rerun_arg)
+    return logger
+
+
+#: Seconds a viewer's port may take to accept a connection before the run is refused.
+CONNECT_SECONDS = 2.0
+
+
+def check_reachable(url: str, timeout: float = CONNECT_SECONDS) -> None:
+    """A viewer URL nothing listens at is refused now (CambrainError), not after the run
+    has tried to stream to it (the SDK retries and logs, then the run fails)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(url.removeprefix("rerun+"))
+        host, port = parts.hostname, parts.port
+    except ValueError as exc:
+        raise CambrainError(f"--rerun {url}: not a URL like rerun+http://HOST:PORT/proxy "
+                            f"({exc})") from None
+    if not host or port is None:
+        raise CambrainError(f"--rerun {url}: give the viewer's host and port, like "
+                            "rerun+http://127.0.0.1:9876/proxy")
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise CambrainError(f"--rerun {url}: no viewer answers at {host}:{port} ({reason} "
+                            f"within {timeout:g} s); start one with 'rerun' or use --rerun "
+                            "spawn") from None
 
 
 __all__ = ["DEFAULT_SINK", "RecordingFile", "RerunLogger", "logger_for_cli", "run_blueprint",

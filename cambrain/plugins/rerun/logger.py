@@ -43,6 +43,10 @@ def sink_kind(sink: str) -> str:
     if sink.startswith(URL_SCHEMES):
         return "url"
     if sink.endswith(".rrd"):
+        rest = sink.replace("{name}", "").replace("{seed}", "")
+        if "{" in rest or "}" in rest:
+            raise CambrainError(f"--rerun {sink}: only the placeholders {{name}} and {{seed}} "
+                                f"may be in braces in a file name")
         return "file"
     raise CambrainError(f"--rerun must be 'spawn', a rerun+http://HOST:PORT/proxy URL or a "
                         f"FILE.rrd, got '{sink}'")
