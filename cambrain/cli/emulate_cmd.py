@@ -22,6 +22,8 @@ from cambrain.core.interfaces import BuildContext
 from cambrain.core.run import BACKEND_INPUTS
 
 FAULTS = ("drop", "delay", "garble", "short", "wrong", "out_of_range")
+MAX_SEED = 2**63 - 1
+MAX_COMMANDS = 10**12
 _LISTEN = re.compile(r"tcp://([^:/\s]+):(\d{1,5})")
 
 
@@ -68,6 +70,14 @@ def fault_plan(args: argparse.Namespace) -> Any:
             raise CambrainError(f"--disconnect-after must be >= 1, got {args.disconnect_after}")
         if args.pty:
             raise CambrainError("--disconnect-after needs --listen: a pty cannot be reconnected")
+    if not 0 <= args.fault_seed <= MAX_SEED:
+        raise CambrainError(f"--fault-seed must be in 0..{MAX_SEED} (2^63 - 1), got "
+                            f"{args.fault_seed}")
+    if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
+        raise CambrainError(f"--seed must be in 0..{MAX_SEED} (2^63 - 1), got {args.seed}")
+    if args.disconnect_after is not None and args.disconnect_after > MAX_COMMANDS:
+        raise CambrainError(f"--disconnect-after must be in 1..{MAX_COMMANDS:,}, got "
+                            f"{args.disconnect_after}")
     return FaultPlan(**triggers, disconnect_after=args.disconnect_after,
                      delay_seconds=args.delay_seconds, seed=args.fault_seed)
 
@@ -100,6 +110,17 @@ def _listen_address(listen: str) -> tuple[str, int]:
     return m.group(1), int(m.group(2))
 
 
+def _open_log(path: str) -> TextIO:
+    """The log: stderr for ``-``; a file opened now, so that a folder or a file that cannot
+    be written is named with its option before the emulator starts."""
+    if path == "-":
+        return sys.stderr
+    try:
+        return open(path, "a", encoding="utf-8")
+    except OSError as exc:
+        raise CambrainError(f"--log {path}: cannot append to it: {exc.strerror or exc}") from None
+
+
 def _stop(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
@@ -114,13 +135,17 @@ def run(args: argparse.Namespace) -> int:
     plan = fault_plan(args)
     address = _listen_address(args.listen) if args.listen else None
     scenario, backend = simulator(args)
-    log: TextIO = sys.stderr if args.log == "-" else open(args.log, "a")  # noqa: SIM115
+    log = _open_log(args.log)
     robot = emu.EmulatedKhepera(backend, scenario.dt, scenario.seed)
     server = emu.Server(robot, plan, log, baud=args.baud, throttle=not args.unthrottled)
     old = signal.signal(signal.SIGTERM, _stop)
     try:
         if address is not None:
-            sock = emu.listen_tcp(*address)
+            try:
+                sock = emu.listen_tcp(*address)
+            except OSError as exc:
+                raise CambrainError(f"--listen {args.listen}: cannot listen there: "
+                                    f"{exc.strerror or exc}") from None
             host, port = sock.getsockname()[:2]
             _announce(f"listening on tcp://{host}:{port}  (backend.port = "
                       f"\"socket://{host}:{port}\")", scenario, args)
