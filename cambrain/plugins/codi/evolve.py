@@ -56,17 +56,34 @@ def _positive(instance: Any, attribute: attrs.Attribute, value: int) -> None:
         raise ValueError(f"{attribute.name} must be >= 1, got {value}")
 
 
+#: Bounds that keep one run's memory and checkpoint small: a population of 10,000 modules of
+#: the largest module file allows (16,384 cells) is 164 MB of genomes.
+MAX_POPULATION = 10_000
+MAX_GENERATIONS = 1_000_000
+#: Seeds are what a scenario's ``scenario.seed`` allows (the module file records it).
+MAX_SEED = 2**63 - 1
+
+
+def _seed(instance: Any, attribute: attrs.Attribute, value: int) -> None:
+    if not 0 <= value <= MAX_SEED:
+        raise ValueError(f"seed must be in 0..{MAX_SEED} (2^63 - 1), got {value}")
+
+
 @attrs.frozen
 class GAConfig:
     population: int = attrs.field(default=40)
     generations: int = attrs.field(default=30, validator=_positive)
-    seed: int = attrs.field(default=0, validator=attrs.validators.ge(0))
+    seed: int = attrs.field(default=0, validator=_seed)
     mutation_rate: float = 0.01
     chunk: int = attrs.field(default=8, validator=_positive)
 
     def __attrs_post_init__(self) -> None:
-        if self.population < 2:
-            raise ValueError(f"population must be >= 2, got {self.population}")
+        if not 2 <= self.population <= MAX_POPULATION:
+            raise ValueError(f"population must be in 2..{MAX_POPULATION:,}, got "
+                             f"{self.population:,}")
+        if self.generations > MAX_GENERATIONS:
+            raise ValueError(f"generations must be in 1..{MAX_GENERATIONS:,}, got "
+                             f"{self.generations:,}")
         if not 0.0 <= self.mutation_rate <= 1.0:
             raise ValueError(f"mutation_rate must be in [0, 1], got {self.mutation_rate}")
 

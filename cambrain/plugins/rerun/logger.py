@@ -19,6 +19,7 @@ from typing import Any
 import rerun as rr
 
 from cambrain.core import CambrainError, RunResult, StepRecord, hookimpl
+from cambrain.core.atomic import replaceable
 
 from .blueprint import run_blueprint
 from .cells import cell_image
@@ -42,6 +43,10 @@ def sink_kind(sink: str) -> str:
     if sink.startswith(URL_SCHEMES):
         return "url"
     if sink.endswith(".rrd"):
+        rest = sink.replace("{name}", "").replace("{seed}", "")
+        if "{" in rest or "}" in rest:
+            raise CambrainError(f"--rerun {sink}: only the placeholders {{name}} and {{seed}} "
+                                f"may be in braces in a file name")
         return "file"
     raise CambrainError(f"--rerun must be 'spawn', a rerun+http://HOST:PORT/proxy URL or a "
                         f"FILE.rrd, got '{sink}'")
@@ -72,6 +77,11 @@ class RecordingFile:
         if self.path.is_dir():
             raise CambrainError(f"cannot write the recording {self.path}: it is a folder; "
                                 f"give a FILE.rrd path with --rerun, or --no-rerun")
+        try:  # write through a link, never over a device or FIFO
+            self.path = replaceable(self.path)
+        except CambrainError as exc:
+            raise CambrainError(f"cannot write the recording: {exc}") from None
+        self.partial = self.path.with_name(f".{self.path.name}.partial")
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._fd = self._lock()
