@@ -88,3 +88,35 @@ CASES += [  # command-line syntax: one error line and where the help is, not a u
     HostileCase("emulate without --listen or --pty", ("emulate", SIMPLE),
                 expect=("--listen", "--pty")),
 ]
+
+PROGRAMMED = str(ARENAS / "simple-programmed.toml")
+
+CASES += [  # parameters of built-in kinds: a bool or a string is not a number
+    HostileCase("vote resolution 6000 (36 million candidates)", (
+        "check", SIMPLE, "--set", "arbiter.kind=vote", "--set", "arbiter.resolution=6000"),
+        expect=("2..201",)),
+    HostileCase("vote width of 1e-300 overflows its kernel", (
+        "check", SIMPLE, "--set", "arbiter.kind=vote", "--set", "arbiter.width=1e-300"),
+        expect=("width",)),
+    HostileCase("vote max_speed of 1e-300", (
+        "check", SIMPLE, "--set", "arbiter.kind=vote", "--set", "arbiter.max_speed=1e-300"),
+        expect=("max_speed",)),
+    HostileCase("a speed of true", (
+        "check", PROGRAMMED, "--set", "behaviors.going_straight.speed=true"),
+        expect=("behaviors.going_straight.speed", "number")),
+    HostileCase("a speed written as a string", (
+        "check", PROGRAMMED, "--set", 'behaviors.going_straight.speed="60"'),
+        expect=("behaviors.going_straight.speed",)),
+    HostileCase("a fact bound of true", (
+        "check", SIMPLE, "--set", "sensors.near_recharge.value=true"),
+        expect=("sensors.near_recharge.value",)),
+    HostileCase("a battery fraction written as a string", (
+        "check", SIMPLE, "--set", 'goals.not_zero_battery.fraction="0.5"'),
+        expect=("goals.not_zero_battery.fraction",)),
+    HostileCase("a turn gain of nan written as a string", (
+        "check", PROGRAMMED, "--set", 'behaviors.avoiding_obstacle.turn_gain="nan"'),
+        expect=("turn_gain",)),
+    HostileCase("follow_light dark of -inf written as a string", (
+        "check", PROGRAMMED, "--set", 'behaviors.following_light.dark="-inf"'),
+        expect=("dark",)),
+]

@@ -10,6 +10,13 @@ import numpy as np
 from cambrain.core import Behavior, BuildContext, Decision, MotorCommand, Situation
 
 KERNELS = ("gaussian", "triangular")
+#: 201 x 201 = 40,401 candidates, each voted on by every behaviour every step
+MAX_RESOLUTION = 201
+
+
+def _is_number(value: object) -> bool:
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
 
 
 class VoteArbiter:
@@ -27,15 +34,14 @@ class VoteArbiter:
 
     def __init__(self, resolution: int = 11, max_speed: float | None = None,
                  width: float | None = None, kernel: str = "gaussian") -> None:
-        if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
-            raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
-        if max_speed is not None and not (
-                isinstance(max_speed, (int, float)) and not isinstance(max_speed, bool)
-                and math.isfinite(max_speed) and max_speed > 0):
-            raise ValueError(f"max_speed must be a finite number > 0 (mm/s), got {max_speed!r}")
-        if width is not None and not (isinstance(width, (int, float)) and math.isfinite(width)
-                                      and width > 0):
-            raise ValueError(f"width must be a finite number > 0 (mm/s), got {width!r}")
+        if (isinstance(resolution, bool) or not isinstance(resolution, int)
+                or not 2 <= resolution <= MAX_RESOLUTION):
+            raise ValueError(f"resolution must be an integer in 2..{MAX_RESOLUTION} (a "
+                             f"resolution^2 grid of candidates), got {resolution!r}")
+        if max_speed is not None and not (_is_number(max_speed) and max_speed >= 1.0):
+            raise ValueError(f"max_speed must be a finite number >= 1 (mm/s), got {max_speed!r}")
+        if width is not None and not (_is_number(width) and 1e-3 <= width <= 1e6):
+            raise ValueError(f"width must be a number in 0.001..1e6 (mm/s), got {width!r}")
         if kernel not in KERNELS:
             raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
         self.resolution, self.kernel = resolution, kernel

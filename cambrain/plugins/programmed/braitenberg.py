@@ -10,6 +10,7 @@ import attrs
 import numpy as np
 
 from cambrain.core import BuildContext, MotorCommand, Percept, Reading
+from cambrain.core.converters import number, optional_number
 
 from .simple import _speed
 
@@ -51,8 +52,8 @@ class AvoidObstacle:
     an obstacle dead ahead turns the robot right so it never stalls in symmetry. Reads
     ``ir`` (any ring with poses), scaled by its declared range."""
 
-    speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
-    turn_gain: float = attrs.field(default=1.2, converter=float)  # ``gain`` is MASM's key
+    speed: float = attrs.field(default=60.0, converter=number, validator=_speed)
+    turn_gain: float = attrs.field(default=1.2, converter=number)  # ``gain`` is MASM's key
     _ir: Reading | None = attrs.field(default=None, init=False, repr=False)
     _weights: np.ndarray = attrs.field(default=None, init=False, repr=False)
     _front: np.ndarray = attrs.field(default=None, init=False, repr=False)
@@ -86,9 +87,9 @@ class FollowLight:
     Reads ``light`` (any ring with poses): a reading at ``dark`` (default: the dark end of its
     declared range) is no light, one at the bright end full light."""
 
-    speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
+    speed: float = attrs.field(default=60.0, converter=number, validator=_speed)
     dark: float | None = attrs.field(
-        default=None, converter=attrs.converters.optional(float))
+        default=None, converter=optional_number)
     _light: Reading | None = attrs.field(default=None, init=False, repr=False)
     _sides: tuple = attrs.field(default=None, init=False, repr=False)
 

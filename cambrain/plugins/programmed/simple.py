@@ -6,6 +6,7 @@ import attrs
 import numpy as np
 
 from cambrain.core import BuildContext, MotorCommand, Percept
+from cambrain.core.converters import number
 
 
 def _speed(instance, attribute, value):
@@ -24,9 +25,9 @@ class Recharge:
     would stop-start in the area on every step's 1-unit cost.
     """
 
-    until: float = attrs.field(default=1.0, converter=float)
-    resume: float = attrs.field(default=0.9, converter=float)
-    leave_speed: float = attrs.field(default=40.0, converter=float, validator=_speed)
+    until: float = attrs.field(default=1.0, converter=number)
+    resume: float = attrs.field(default=0.9, converter=number)
+    leave_speed: float = attrs.field(default=40.0, converter=number, validator=_speed)
     _charging: bool = attrs.field(default=True, init=False)
 
     def __attrs_post_init__(self) -> None:
@@ -56,7 +57,7 @@ class Recharge:
 class GoStraight:
     """Both wheels at the same speed."""
 
-    speed: float = attrs.field(default=60.0, converter=float, validator=_speed)
+    speed: float = attrs.field(default=60.0, converter=number, validator=_speed)
 
     def bind(self, context: BuildContext) -> None:
         context.check_speeds(self, "speed")

@@ -5,13 +5,14 @@ from __future__ import annotations
 import attrs
 
 from cambrain.core import Percept
+from cambrain.core.converters import number
 
 
 @attrs.frozen
 class BatteryDeficit:
     """The paper's "Full battery": c = (m - n) / m, stronger the emptier the battery."""
 
-    scale: float = attrs.field(default=1.0, converter=float)
+    scale: float = attrs.field(default=1.0, converter=number)
 
     def __attrs_post_init__(self) -> None:
         if self.scale < 0:
@@ -26,8 +27,8 @@ class BatteryDeficit:
 class BatteryBelowGoal:
     """The paper's "Not zero battery": full strength once the battery falls below a fraction."""
 
-    fraction: float = attrs.field(converter=float)
-    scale: float = attrs.field(default=1.0, converter=float)
+    fraction: float = attrs.field(converter=number)
+    scale: float = attrs.field(default=1.0, converter=number)
 
     def __attrs_post_init__(self) -> None:
         if not 0.0 <= self.fraction <= 1.0:
@@ -41,7 +42,7 @@ class BatteryBelowGoal:
 class Constant:
     """A goal of fixed strength (a standing motivation, e.g. to explore)."""
 
-    strength_: float = attrs.field(alias="strength", converter=float)
+    strength_: float = attrs.field(alias="strength", converter=number)
 
     def __attrs_post_init__(self) -> None:
         if not self.strength_ >= 0:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import attrs
 
 from cambrain.core import BuildContext, Percept
+from cambrain.core.converters import number
 
 REDUCERS = ("max", "min", "mean")  # numpy array methods
 
@@ -95,7 +96,7 @@ class FactCompare:
     """A named backend fact (``percept.info``) compared with a value."""
 
     fact: str = attrs.field(validator=attrs.validators.instance_of(str))
-    value_: float = attrs.field(alias="value", converter=float)
+    value_: float = attrs.field(alias="value", converter=number)
     below: bool = True
 
     def bind(self, context: BuildContext) -> None:
@@ -132,7 +133,7 @@ class FactAbove(FactCompare):
 class BatteryBelow:
     """True while the battery is below a fraction of its capacity."""
 
-    fraction: float = attrs.field(converter=float)
+    fraction: float = attrs.field(converter=number)
 
     def __attrs_post_init__(self) -> None:
         if not 0.0 <= self.fraction <= 1.0:

@@ -11,13 +11,14 @@ import attrs
 import numpy as np
 
 from cambrain.core import BuildContext, MotorCommand, Percept
+from cambrain.core.converters import number
 
 
 @attrs.define
 class Veer:
     """Spin away from the nearer side at ``speed`` (mm/s); ``reading`` names the ranges."""
 
-    speed: float = attrs.field(default=60.0, converter=float)
+    speed: float = attrs.field(default=60.0, converter=number)
     reading: str = "range"
     _side: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _ahead: np.ndarray | None = attrs.field(default=None, init=False, repr=False)

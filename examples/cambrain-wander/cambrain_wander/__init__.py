@@ -10,6 +10,7 @@ import attrs
 import numpy as np
 
 from cambrain.core import BuildContext, MotorCommand, Percept, hookimpl
+from cambrain.core.converters import number
 
 
 @attrs.define
@@ -17,9 +18,9 @@ class Wander:
     """Drive forward and pick a new random curvature every ``every`` steps (seeded); the
     faster wheel runs at ``speed``, which the robot's declared limit bounds."""
 
-    speed: float = attrs.field(default=50.0, converter=float)
+    speed: float = attrs.field(default=50.0, converter=number)
     every: int = attrs.field(default=20, validator=attrs.validators.ge(1))
-    max_turn: float = attrs.field(default=0.5, converter=float)
+    max_turn: float = attrs.field(default=0.5, converter=number)
     _rng: np.random.Generator | None = attrs.field(default=None, init=False)
     _turn: float = attrs.field(default=0.0, init=False)
     _count: int = attrs.field(default=0, init=False)

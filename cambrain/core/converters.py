@@ -1,0 +1,56 @@
+"""Strict converters for the parameters of plugin kinds (attrs fields).
+
+``converter=float`` reads ``true`` as 1.0 and ``"800"`` as 800.0: a scenario's typo would
+run with a value nobody wrote. These accept only what TOML means by the type (a bool is not
+a number; an integer-valued float is not an integer) and name the field in the message, so
+the core reports it under the parameter's key.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import attrs
+
+#: magnitude beyond which a parameter could overflow during a long run (as in core/limits)
+LARGEST = 1e12
+
+
+def _name(field: attrs.Attribute) -> str:
+    """The parameter's name in a scenario: its alias (``value`` for ``value_``) if it has one."""
+    return field.alias or field.name
+
+
+def _number(value: Any, field: attrs.Attribute) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{_name(field)} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or abs(value) > LARGEST:
+        raise ValueError(f"{_name(field)} must be a finite number within +-{LARGEST:g}, "
+                         f"got {value!r}")
+    return value
+
+
+def _integer(value: Any, field: attrs.Attribute) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{_name(field)} must be an integer, got {value!r}")
+    return value
+
+
+def _boolean(value: Any, field: attrs.Attribute) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"{_name(field)} must be true or false, got {value!r}")
+    return value
+
+
+number = attrs.Converter(_number, takes_field=True)
+integer = attrs.Converter(_integer, takes_field=True)
+boolean = attrs.Converter(_boolean, takes_field=True)
+
+
+def _optional_number(value: Any, field: attrs.Attribute) -> float | None:
+    return None if value is None else _number(value, field)
+
+
+optional_number = attrs.Converter(_optional_number, takes_field=True)
