@@ -155,3 +155,12 @@ CASES += [
     HostileCase("emulate --listen on an address not ours", (
         "emulate", SIMPLE, "--listen", "tcp://192.0.2.1:0"), expect=("--listen", "cannot listen")),
 ]
+# a port that never opened moved no robot: one line, no retries, no stop-it-by-hand
+CASES += [
+    HostileCase(f"check with khepera-serial on {label}", (
+        "check", SIMPLE, "--set", "backend.kind=khepera-serial", "--set",
+        f'backend.port="{port}"', "--set", "backend.timeout=0.2"),
+        expect=("cannot open it", port))
+    for label, port in (("a device that does not exist", "/dev/ttyNOPE"),
+                        ("a TCP port nobody listens at", "socket://127.0.0.1:9"))
+]

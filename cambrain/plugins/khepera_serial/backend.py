@@ -202,7 +202,8 @@ class KheperaSerialBackend:
         self._started = False
         with _hold_sigint():
             try:
-                self.link.transact(STOP)
+                if self.link.opened:  # a port that never opened has set no wheel turning
+                    self.link.transact(STOP)
             except SerialLinkError as exc:
                 self.stop_error = str(exc)
                 _warn(f"khepera-serial: could not send D,0,0 to {self.port}; the robot may "

@@ -46,6 +46,8 @@ class Link:
         self.commands = 0
         self._serial: Any = None
         self._rx = bytearray()
+        #: True once the port has opened: a port that never did has moved no robot
+        self.opened = False
 
     @property
     def is_open(self) -> bool:
@@ -58,6 +60,7 @@ class Link:
                                                  timeout=self.timeout,
                                                  write_timeout=self.timeout)
             self._rx.clear()
+            self.opened = True
 
     def close(self) -> None:
         ser, self._serial = self._serial, None
