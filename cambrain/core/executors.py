@@ -78,6 +78,9 @@ def make_executor(workers: int | None = None, dask: str | None = None, *,
     work not started and kills the pool's workers at once."""
     if workers is not None and dask is not None:
         raise CambrainError("choose either --workers or --dask, not both")
+    if not 0 < lost_after <= DASK_MAX_TIMEOUT:  # checked with or without --dask
+        raise CambrainError(f"--dask-timeout must be > 0 and at most {DASK_MAX_TIMEOUT:g} "
+                            f"seconds, got {lost_after:g}")
     if dask is not None:
         with _dask_executor(dask, lost_after) as executor:
             yield executor
@@ -148,9 +151,6 @@ def _watch_lifeline(lifeline: Connection) -> None:
 # --- Dask -----------------------------------------------------------------------------------
 @contextlib.contextmanager
 def _dask_executor(address: str, lost_after: float) -> Iterator[DaskExecutor]:
-    if not 0 < lost_after <= DASK_MAX_TIMEOUT:
-        raise CambrainError(f"--dask-timeout must be > 0 and at most {DASK_MAX_TIMEOUT:g} "
-                            f"seconds, got {lost_after:g}")
     from distributed import Client
 
     with _quiet("distributed"), _quiet("tornado"):  # ClusterLost says it once

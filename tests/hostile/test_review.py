@@ -164,3 +164,9 @@ CASES += [
     for label, port in (("a device that does not exist", "/dev/ttyNOPE"),
                         ("a TCP port nobody listens at", "socket://127.0.0.1:9"))
 ]
+CASES += [
+    sweep("sweep --dask-timeout nan without --dask", "--dask-timeout", "nan",
+          expect=("--dask-timeout", "3600")),
+    evolve("evolve --dask-timeout -1 without --dask", "--dask-timeout", "-1",
+           expect=("--dask-timeout", "3600")),
+]
