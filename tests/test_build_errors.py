@@ -106,17 +106,18 @@ def test_sensor_goal_and_backend_kinds_start_afresh(simple_raw):
 def test_a_value_of_the_wrong_type_names_the_parameter_the_value_and_the_type():
     e = build_error(PROGRAMMED, ['behaviors.going_straight.speed="fast"'])
     assert e.key == "behaviors.going_straight.speed"
-    assert e.detail == "'fast' is not a valid float"
+    assert e.detail == "speed must be a number, got 'fast'"
     e = build_error(PROGRAMMED, ["behaviors.recharging_battery.until=[1, 2]"])
     assert e.key == "behaviors.recharging_battery.until"
-    assert e.detail == "[1, 2] is not a valid float"
+    assert e.detail == "until must be a number, got [1, 2]"
 
 
 def test_a_task_parameter_of_the_wrong_type():
     factory = default_registry().factory("tasks", "avoid_obstacle")
     with pytest.raises(ScenarioError) as e:
         instantiate(factory, {"steps": "abc"}, "task")
-    assert e.value.key == "task.steps" and e.value.detail == "'abc' is not a valid integer"
+    assert e.value.key == "task.steps"
+    assert e.value.detail == "steps must be an integer in 1..100,000, got 'abc'"
 
 
 def test_validator_messages_are_kept_under_the_parameters_key():
@@ -126,7 +127,8 @@ def test_validator_messages_are_kept_under_the_parameters_key():
     factory = default_registry().factory("tasks", "avoid_obstacle")
     with pytest.raises(ScenarioError) as err:
         instantiate(factory, {"starts": 0, "steps": 10}, "task")
-    assert err.value.key == "task.starts" and err.value.detail == "starts must be >= 1, got 0"
+    assert err.value.key == "task.starts"
+    assert err.value.detail == "starts must be an integer in 1..1,000, got 0"
 
 
 # --- 3. an unknown key in a behaviour table ----------------------------------------------
@@ -221,7 +223,7 @@ def test_the_limit_is_the_backends_own():
 @pytest.mark.parametrize("override, key, fragment", [
     ("sensors.in_recharge_area.region=3", "sensors.in_recharge_area.region", "3 is not a string"),
     ("sensors.near_recharge.value=abc", "sensors.near_recharge.value",
-     "'abc' is not a valid float"),
+     "value must be a number, got 'abc'"),
     ("backend.dt=0.5", "backend.dt", "gets its dt from 'scenario.dt'"),
     ("behaviors.avoiding_obstacle.max_speed=abc", "behaviors.avoiding_obstacle.max_speed",
      "must be a number > 0, got 'abc'"),

@@ -40,12 +40,12 @@ def test_a_closed_pipe_is_not_an_error():
     assert out.stdout == "{\n  \"plugi" and "error" not in out.stderr
 
 
-def test_a_url_with_no_viewer_keeps_the_run_and_says_why(tmp_path, capsys):
+def test_a_url_with_no_viewer_is_refused_before_the_run(tmp_path, capsys):
     code = main(["run", SIMPLE, "--steps", "30", "--json",
                  "--rerun", "rerun+http://127.0.0.1:1/proxy"])
-    out = capsys.readouterr().out
-    assert code == 1 and '"steps": 30' in out
-    assert "rerun could not deliver the recording to rerun+http://127.0.0.1:1/proxy" in out
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == ""
+    assert "no viewer answers at 127.0.0.1:1" in captured.err
 
 
 def test_evolve_flags_are_checked_with_the_limits_they_have(tmp_path, capsys, monkeypatch):

@@ -6,6 +6,7 @@ and the values equal the RunResult and the step records (collected in the same r
 
 from __future__ import annotations
 
+import socket
 from collections import defaultdict
 from pathlib import Path
 
@@ -316,7 +317,13 @@ def test_logger_for_cli_sinks(tmp_path, monkeypatch):
     default = logger_for_cli(scenario, None)
     assert default.kind == "file" and default.sink == "runs/simple-seed7.rrd"
     assert logger_for_cli(scenario, "spawn").kind == "spawn"
-    assert logger_for_cli(scenario, "rerun+http://127.0.0.1:9876/proxy").kind == "url"
+    with socket.socket() as listening:  # something answers at the viewer's port
+        listening.bind(("127.0.0.1", 0))
+        listening.listen()
+        port = listening.getsockname()[1]
+        assert logger_for_cli(scenario, f"rerun+http://127.0.0.1:{port}/proxy").kind == "url"
+    with pytest.raises(CambrainError, match="no viewer answers"):
+        logger_for_cli(scenario, f"rerun+http://127.0.0.1:{port}/proxy")
     assert logger_for_cli(scenario, "out/x.rrd").sink == "out/x.rrd"
     result = run_scenario(load_scenario(SIMPLE, ["scenario.max_steps=20", "scenario.seed=7"]),
                           observers=[logger_for_cli(scenario, None)])
