@@ -6,6 +6,18 @@ bit for bit. Drawing a block of steps at a time keeps the per-step cost to array
 for small batches the block also precomputes what a robot that senses nothing reads (most
 steps of a single robot in open space), so that such a step costs one copy instead of the
 noise arithmetic.
+
+Motion noise (``translation``, ``rotation``), after Khepera Simulator 2.0, whose manual
+(O. Michel, 1996; recalled from memory here, not re-checked against its C sources) adds
++-10 % to the amplitude of the motors' speed and +-5 % to the direction that results from
+the difference of their speeds, anew at every step. The backend applies noise as one factor
+per wheel, so the two are drawn as a common-mode and a differential-mode factor:
+``left *= 1 + t x - r y`` and ``right *= 1 + t x + r y`` with x, y uniform in [-1, 1).
+Driving straight, the speed varies by +-t and the heading drifts at up to 2 r v / wheel
+base (Khepera Simulator keeps a straight course straight); turning on the spot, the turn
+rate varies by +-t. The two uniforms come from a generator of their own, derived from the
+robot's seed, and are drawn only when motion noise is on: the 26 sensor and wheel uniforms
+of a seed are the same with motion noise on or off.
 """
 
 from __future__ import annotations
@@ -21,6 +33,15 @@ from .sensing import LIGHT_START, blank_counts, ir_counts, light_counts
 
 IR_BACKGROUND_MAX = 6  # Khepera Simulator 2.0: 0..6 at random when nothing is seen
 _PER_STEP = 8 + 8 + 8 + 2  # ir gain, ir background, light gain, wheel gain
+_MOTION_KEY = 0x6D6F7469  # "moti": the motion generator's extra spawn-key word
+
+
+def motion_seed(seed: int | np.random.SeedSequence) -> np.random.SeedSequence:
+    """The seed of a robot's motion-noise generator: a child of its noise seed that no
+    ``spawn()`` hands out, derived without touching the caller's SeedSequence."""
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, _MOTION_KEY),
+                                  pool_size=ss.pool_size)
 
 
 @attrs.frozen(eq=False)
@@ -54,6 +75,8 @@ class NoiseStream:
                  block: int = 64) -> None:
         self.noise = noise
         self.rngs = [np.random.default_rng(s) for s in seeds]
+        self.motion_rngs = ([np.random.default_rng(motion_seed(s)) for s in seeds]
+                            if noise.translation > 0 or noise.rotation > 0 else None)
         self.block = block
         self._k = block
         self._rows: list[NoiseRow] = []
@@ -73,12 +96,25 @@ class NoiseStream:
             np.zeros_like(u[:, :, 8:16])
         light = gain(slice(16, 24), n.light)
         wheels = gain(slice(24, 26), n.wheels)
+        if self.motion_rngs is not None:
+            wheels = wheels * self._motion()
         ir_blank = light_blank = [None] * self.block  # big batches rarely see nothing at all
         if len(self.rngs) <= SMALL_BATCH:
             ir_blank, light_blank = blank_counts(ir_mult, bg, light)
         self._rows = [NoiseRow(ir_mult[k], bg[k], light[k], wheels[k], ir_blank[k],
                                light_blank[k]) for k in range(self.block)]
         self._k = 0
+
+    def _motion(self) -> np.ndarray:
+        """Per-wheel factors [block, N, 2] of the common (translation) and differential
+        (rotation) motion noise."""
+        m = np.empty((len(self.motion_rngs), self.block, 2))
+        for rng, out in zip(self.motion_rngs, m, strict=True):
+            rng.random(out=out)
+        m = 2.0 * m.transpose(1, 0, 2) - 1.0  # [block, N, 2] in [-1, 1)
+        common = 1.0 + self.noise.translation * m[:, :, 0]
+        diff = self.noise.rotation * m[:, :, 1]
+        return np.stack([common - diff, common + diff], axis=-1)
 
     def next(self) -> NoiseRow:
         if self._k >= self.block:

@@ -19,11 +19,24 @@ IR_MODELS = ("khepera", "enki")
 
 @attrs.frozen
 class Noise:
-    """Relative noise amplitudes n: a value v becomes v * U[1 - n, 1 + n)."""
+    """Relative noise amplitudes n: a value v becomes v * U[1 - n, 1 + n).
+
+    ``wheels`` multiplies each wheel by its own factor; ``translation`` and ``rotation``
+    are the motion noise of Khepera Simulator 2.0 (see :mod:`.noise`): one factor common
+    to both wheels and one that drives them apart, drawn per step from a generator of
+    their own, so turning them on leaves the sensor noise of a seed unchanged.
+    """
 
     ir: float = 0.10
     light: float = 0.05
     wheels: float = 0.0
+    translation: float = 0.0
+    rotation: float = 0.0
+
+    @property
+    def max_wheel_gain(self) -> float:
+        """The largest factor a wheel's speed can be multiplied by."""
+        return (1.0 + self.wheels) * (1.0 + self.translation + self.rotation)
 
     @classmethod
     def from_value(cls, value: Noise | Mapping[str, Any] | None) -> Noise:
