@@ -19,6 +19,7 @@ import numpy as np
 
 from cambrain.core import Arena, Box, Circle, Lamp, load_scenario
 from cambrain.plugins.khepera import KheperaBatch, Noise, random_free_poses
+from cambrain.plugins.khepera.world import WorldArrays
 
 from .chromosome import Chromosome, mutate, random_segments
 from .controller import Controller
@@ -92,6 +93,9 @@ class CoDiTask:
     threshold: int = attrs.field(default=2, converter=int, validator=_at_least(1))
     noise_ir: float = attrs.field(default=0.10, converter=float, validator=_fraction)
     noise_light: float = attrs.field(default=0.05, converter=float, validator=_fraction)
+    #: motion noise (docs/khepera.md); 0 by default, as the modules shipped before it
+    noise_translation: float = attrs.field(default=0.0, converter=float, validator=_fraction)
+    noise_rotation: float = attrs.field(default=0.0, converter=float, validator=_fraction)
     max_speed: float = attrs.field(default=80.0, converter=float, validator=_at_least(1.0))
     input_rate: float = attrs.field(default=1.0, converter=float, validator=_fraction)
     busy_speed: float = attrs.field(default=-1.0, converter=float)
@@ -131,19 +135,26 @@ class CoDiTask:
         grown = grow(Chromosome.from_segments(genomes, self.space), self.io())
         ctl = Controller(grown.take(np.repeat(np.arange(n), k)), threshold=self.threshold,
                          max_speed=self.max_speed)
-        batch = KheperaBatch(arena, n * k, noise=Noise(self.noise_ir, self.noise_light, 0.0),
-                             max_speed=self.max_speed)
+        noise = Noise(self.noise_ir, self.noise_light, 0.0, self.noise_translation,
+                      self.noise_rotation)
+        batch = KheperaBatch(arena, n * k, noise=noise, max_speed=self.max_speed)
         seeds = np.random.SeedSequence([seed, 2, stream]).spawn(n * k)
-        obs = batch.reset(np.tile(starts, (n, 1)), seeds)
+        tiled = np.tile(starts, (n, 1))
+        obs = batch.reset(tiled, seeds)
         score = np.zeros(n * k)
         for _ in range(self.steps):
-            speeds = ctl.act(ctl.io.pick(obs.ir, obs.light))
+            speeds = self.drive(ctl.act(ctl.io.pick(obs.ir, obs.light)), obs)
             obs = batch.step(speeds)
-            score += self.step_fitness(obs, arena)
+            score += self.step_fitness(obs, arena, tiled)
         return (score / self.steps).reshape(n, k).mean(axis=1)
 
     # --- task specifics ------------------------------------------------------------------
-    def step_fitness(self, obs: Any, arena: Arena) -> np.ndarray:
+    def drive(self, speeds: np.ndarray, obs: Any) -> np.ndarray:
+        """The wheel speeds [N, 2] applied, given the modules' ``speeds`` (theirs here)."""
+        return speeds
+
+    def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
+        """Each robot's score for one step; ``starts`` [N, 3] are the episodes' starts."""
         raise NotImplementedError
 
     def start_poses(self, arena: Arena, rng: np.random.Generator) -> np.ndarray:
@@ -185,11 +196,29 @@ class AvoidObstacle(CoDiTask):
 
     ``crossed = true`` swaps the two output cells, so that each side's IR inputs lie next
     to the wheel they must brake to turn away (left obstacle: brake the right wheel).
+
+    Leaving narrow places (version 2, off by default so the old commands reproduce):
+    ``escape`` > 0 adds per step ``escape x min(d / escape_distance, 1)``, d the distance
+    (mm) from the episode's start, so a reflex that turns on the spot or shuttles to and
+    fro in a corridor or a corner earns nothing of it; ``start_clearance_max`` > 0 keeps
+    only starts whose centre is within that many mm of a wall or obstacle (in a passage
+    or a corner, in an arena made of them). ``handoff`` > 0 drives the robot as the
+    paper's network does: the module's wheel speeds are used only while the highest IR
+    reading is above ``handoff`` (``obstacles_close``, 700 in the arenas); otherwise both
+    wheels go at ``handoff_speed`` (going straight, 60 mm/s). The network runs every step
+    either way (under the network it is not stepped while another behaviour drives).
     """
 
     crossed: bool = attrs.field(default=True, converter=_flag)
     collision_penalty: float = attrs.field(default=100.0, converter=float,
                                            validator=_at_least(0.0))
+    escape: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    escape_distance: float = attrs.field(default=200.0, converter=float,
+                                         validator=_at_least(1.0))
+    start_clearance_max: float = attrs.field(default=0.0, converter=float,
+                                             validator=_at_least(0.0))
+    handoff: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    handoff_speed: float = attrs.field(default=60.0, converter=float)
 
     name = "avoid_obstacle"
 
@@ -197,22 +226,52 @@ class AvoidObstacle(CoDiTask):
         io = super().io()
         return attrs.evolve(io, outputs=io.outputs[::-1]) if self.crossed else io
 
-    def step_fitness(self, obs: Any, arena: Arena) -> np.ndarray:
-        return (floreano_mondada(obs.wheel_speeds, obs.ir, self.max_speed)
-                - self.collision_penalty * obs.collided)
+    def drive(self, speeds: np.ndarray, obs: Any) -> np.ndarray:
+        if self.handoff <= 0.0:
+            return speeds
+        clear = obs.ir.max(axis=1) <= self.handoff
+        return np.where(clear[:, None], self.handoff_speed, speeds)
+
+    def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
+        score = (floreano_mondada(obs.wheel_speeds, obs.ir, self.max_speed)
+                 - self.collision_penalty * obs.collided)
+        if self.escape > 0.0:
+            d = np.hypot(*(obs.pose[:, :2] - starts[:, :2]).T)
+            score = score + self.escape * np.minimum(d / self.escape_distance, 1.0)
+        return score
+
+    def start_poses(self, arena: Arena, rng: np.random.Generator) -> np.ndarray:
+        if self.start_clearance_max <= 0.0:
+            return super().start_poses(arena, rng)
+        poses = random_free_poses(arena, 64 * self.starts, rng, clearance=20.0)
+        clear = WorldArrays.from_arena(arena).clearance(poses[:, :2])
+        ok = poses[clear < self.start_clearance_max]
+        if len(ok) < self.starts:
+            raise ValueError(f"fewer than {self.starts} free starts within "
+                             f"{self.start_clearance_max:g} mm of a wall or obstacle")
+        return ok[: self.starts]
 
 
 @attrs.frozen
 class FollowLight(CoDiTask):
-    """Closeness to the lamp without collisions: per step 1 - d / reach (0 beyond the
-    lamp's reach), or ``-collision_penalty`` while colliding. Starts lie within the lamp's
-    reach, so the light is seen, facing any way."""
+    """Closeness to the lamp without collisions: per step 1 - d / range (0 beyond it), or
+    ``-collision_penalty`` while colliding; ``range`` is ``fitness_range`` mm, or the lamp's
+    reach when that is 0 (the default). Starts face any way, ``start_near`` to
+    ``start_far`` mm from the lamp, by default 0.4 to 0.9 of its reach (so the light is
+    seen). Version 2 sets them to where the paper's Table 3 runs the module (light low
+    and near the recharge area, beyond the lamp's reach too) and ``fitness_range`` past
+    them, so that a module is paid for finding the light from where it cannot see it."""
+
+    start_near: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    start_far: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    fitness_range: float = attrs.field(default=0.0, converter=float,
+                                       validator=_at_least(0.0))
 
     name = "follow_light"
     reading = "light"
 
-    def step_fitness(self, obs: Any, arena: Arena) -> np.ndarray:
-        reach = arena.lamps[0].reach
+    def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
+        reach = self.fitness_range or arena.lamps[0].reach
         close = np.clip(1.0 - obs.distance_to_light / reach, 0.0, 1.0)
         return close * (~obs.collided) - self.collision_penalty * obs.collided
 
@@ -222,7 +281,10 @@ class FollowLight(CoDiTask):
         lamp = arena.lamps[0]
         poses = random_free_poses(arena, 64 * self.starts, rng, clearance=20.0)
         d = np.hypot(poses[:, 0] - lamp.x, poses[:, 1] - lamp.y)
-        ok = poses[(d > 0.4 * lamp.reach) & (d < 0.9 * lamp.reach)]
+        near = self.start_near or 0.4 * lamp.reach
+        far = self.start_far or 0.9 * lamp.reach
+        ok = poses[(d > near) & (d < far)]
         if len(ok) < self.starts:
-            raise ValueError("no free start poses within the lamp's reach")
+            raise ValueError(f"fewer than {self.starts} free start poses {near:g} to "
+                             f"{far:g} mm from the lamp")
         return ok[: self.starts]
