@@ -62,6 +62,9 @@ def test_follow_light_fitness_range_pays_beyond_the_reach():
     assert FollowLight().step_fitness(obs, arena, start)[0] == 0.0
     assert FollowLight(fitness_range=900).step_fitness(obs, arena, start)[0] == \
         pytest.approx(2 / 9)
+    home = attrs.evolve(obs, distance_to_light=np.array([100.0]))
+    assert FollowLight(fitness_range=900, goal_bonus=1.0).step_fitness(home, arena, start)[0] \
+        == pytest.approx(1 + 8 / 9)
 
 
 def test_avoid_starts_in_narrow_places():
@@ -97,3 +100,14 @@ def test_escape_pays_for_leaving_the_start_not_for_turning_on_the_spot():
 def test_the_new_parameters_reach_the_checkpoint_description():
     d = AvoidObstacle(escape=0.5, handoff=700).describe()
     assert d["escape"] == 0.5 and d["handoff"] == 700
+
+
+def test_turn_away_pays_for_turning_from_the_nearer_side_and_charges_for_turning_into_it():
+    task = AvoidObstacle(turn_away=1.0)
+    Obs = attrs.make_class("Obs", ["wheel_speeds", "ir", "collided", "pose"])
+    ir = np.zeros((2, 8))
+    ir[:, 1] = 1023.0  # an obstacle 45 degrees to the left
+    right, left = np.array([[80.0, -80.0]]), np.array([[-80.0, 80.0]])
+    obs = Obs(np.r_[right, left], ir, np.zeros(2, bool), np.zeros((2, 3)))
+    away, into = task.step_fitness(obs, None, np.zeros((2, 3)))
+    assert away == pytest.approx(1.0) and into == pytest.approx(-1.0)

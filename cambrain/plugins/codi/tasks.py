@@ -207,6 +207,12 @@ class AvoidObstacle(CoDiTask):
     reading is above ``handoff`` (``obstacles_close``, 700 in the arenas); otherwise both
     wheels go at ``handoff_speed`` (going straight, 60 mm/s). The network runs every step
     either way (under the network it is not stepped while another behaviour drives).
+    ``turn_away`` > 0 adds per step ``turn_away x (l - r) x t``, l and r the highest IR
+    reading on the left (sensors 0-2) and the right (3-5) over 1023, t the turn rate
+    (left wheel minus right over twice the maximum, > 0 turning right): turning away from
+    the nearer side earns, turning into it costs. A reflex that always turns one way turns
+    into a wall on that side and, in a passage under the network, U-turns at every
+    contact instead of leaving along it (the trap of arenas/simple.toml's lower gap).
     """
 
     crossed: bool = attrs.field(default=True, converter=_flag)
@@ -218,6 +224,7 @@ class AvoidObstacle(CoDiTask):
     start_clearance_max: float = attrs.field(default=0.0, converter=float,
                                              validator=_at_least(0.0))
     handoff: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    turn_away: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     handoff_speed: float = attrs.field(default=60.0, converter=float)
 
     name = "avoid_obstacle"
@@ -235,6 +242,10 @@ class AvoidObstacle(CoDiTask):
     def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
         score = (floreano_mondada(obs.wheel_speeds, obs.ir, self.max_speed)
                  - self.collision_penalty * obs.collided)
+        if self.turn_away > 0.0:
+            side = (obs.ir[:, 0:3].max(axis=1) - obs.ir[:, 3:6].max(axis=1)) / 1023.0
+            turn = (obs.wheel_speeds[:, 0] - obs.wheel_speeds[:, 1]) / (2.0 * self.max_speed)
+            score = score + self.turn_away * side * np.clip(turn, -1.0, 1.0)
         if self.escape > 0.0:
             d = np.hypot(*(obs.pose[:, :2] - starts[:, :2]).T)
             score = score + self.escape * np.minimum(d / self.escape_distance, 1.0)
@@ -260,12 +271,16 @@ class FollowLight(CoDiTask):
     ``start_far`` mm from the lamp, by default 0.4 to 0.9 of its reach (so the light is
     seen). Version 2 sets them to where the paper's Table 3 runs the module (light low
     and near the recharge area, beyond the lamp's reach too) and ``fitness_range`` past
-    them, so that a module is paid for finding the light from where it cannot see it."""
+    them, so that a module is paid for finding the light from where it cannot see it.
+    ``goal_bonus`` > 0 adds that much per step spent within ``goal_radius`` mm of the lamp
+    (the recharge area, 150 mm in the arenas), where the network hands over to recharging."""
 
     start_near: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     start_far: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     fitness_range: float = attrs.field(default=0.0, converter=float,
                                        validator=_at_least(0.0))
+    goal_bonus: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    goal_radius: float = attrs.field(default=150.0, converter=float, validator=_at_least(0.0))
 
     name = "follow_light"
     reading = "light"
@@ -273,6 +288,8 @@ class FollowLight(CoDiTask):
     def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
         reach = self.fitness_range or arena.lamps[0].reach
         close = np.clip(1.0 - obs.distance_to_light / reach, 0.0, 1.0)
+        if self.goal_bonus > 0.0:
+            close = close + self.goal_bonus * (obs.distance_to_light < self.goal_radius)
         return close * (~obs.collided) - self.collision_penalty * obs.collided
 
     def start_poses(self, arena: Arena, rng: np.random.Generator) -> np.ndarray:
