@@ -2,9 +2,10 @@
 
 Figure 11 of the paper: as the battery runs down the robot follows the light into the
 recharge area and recharges there; it goes on living far beyond one battery (2500 steps).
-The network can lose its way far from the lamp, where only going straight and avoiding
-are executable: with the shipped modules seed 4 is trapped in the gap under the lower box
-after 13 recharges (docs/codi.md has the survival figures over 24 seeds).
+The network can lose its way beyond near_recharge, where only going straight and avoiding
+are executable, above all in the gap under the lower box (docs/codi.md); with the
+simulator's motion noise on (as in every arena now) seeds 1-6 all live these 8,000 steps,
+and 21 of seeds 1-30 live 20,000.
 """
 
 from __future__ import annotations
