@@ -67,7 +67,12 @@ def cambrain(argv: Sequence[str], cwd: Path, *, timeout: float = SECONDS,
              stdin: bytes | None = None, env: dict[str, str] | None = None) -> Answer:
     """``python -m cambrain.cli ARGV`` in ``cwd``; killed (with its process group) at
     ``timeout`` seconds, which the caller sees as ``code == -9``."""
-    env = {**os.environ, "COLUMNS": "100", **(env or {})}
+    extra = dict(env or {})
+    if "PYTHONPATH" in extra and os.environ.get("PYTHONPATH"):
+        # keep the tree under test importable behind the test's own folders (a worktree
+        # exports PYTHONPATH=$PWD; without it the child would import another checkout)
+        extra["PYTHONPATH"] = os.pathsep.join([extra["PYTHONPATH"], os.environ["PYTHONPATH"]])
+    env = {**os.environ, "COLUMNS": "100", **extra}
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.monotonic()
         proc = subprocess.Popen([sys.executable, "-m", "cambrain.cli", *argv], cwd=cwd,
