@@ -80,16 +80,18 @@ def test_serial_run_matches_the_simulator_step_for_step(direct, tmp_path):
     assert result.error is None and result.steps == STEPS
     assert len(rec.rows) == len(direct.rows) == STEPS
     assert first_difference(direct, rec) is None
-    assert len({row[3] for row in rec.rows}) == 4  # every behaviour was selected
+    selected = {row[3] for row in rec.rows}
+    assert len(selected - {None}) == 4, selected  # every behaviour was selected
     lines = emu.log_lines()
     assert lines[:5] == ["G,0,0", "N", "O", "Y", "D,0,0"] and lines[-1] == "D,0,0"
 
 
 def test_odometry_alone_stays_in_step_until_contacts_make_it_drift(direct, tmp_path):
     """Measured on simple.toml seed 1: commands, readings and selections agree for the
-    first 659 steps with the pose from the encoders alone (pose error under 3 mm for 500
-    steps: 0.8 mm from the simulator's acceleration from rest, growing at contacts), then
-    the drift changes a decision."""
+    first 492 steps with the pose from the encoders alone (659 before the simulator's
+    motion noise was turned on; pose error under 3 mm over those steps: 0.8 mm from the
+    simulator's acceleration from rest, growing at contacts), then the drift changes a
+    decision."""
     emu = start_emulator(SIMPLE)
     try:
         rec, result = serial_run(emu.port, STEPS, pose="odometry")
@@ -97,9 +99,9 @@ def test_odometry_alone_stays_in_step_until_contacts_make_it_drift(direct, tmp_p
         emu.stop()
     assert result.error is None
     first = first_difference(direct, rec, slice(0, 4))
-    assert first is not None and 500 <= first < STEPS
+    assert first is not None and 450 <= first < STEPS
     errors = [((a[7][0] - b[7][0]) ** 2 + (a[7][1] - b[7][1]) ** 2) ** 0.5
-              for a, b in zip(direct.rows[:500], rec.rows[:500], strict=True)]
+              for a, b in zip(direct.rows[:first], rec.rows[:first], strict=True)]
     assert max(errors) < 3.0
 
 
