@@ -15,6 +15,33 @@ from .spec import BackendSpec, Reading
 from .types import Decision, MotorCommand, Percept, Situation
 
 
+@attrs.define
+class WorkBudget:
+    """Work the components of one build declare, summed per kind of work.
+
+    Each component is bounded on its own, but a scenario may name many: 256 of the largest
+    CoDi modules took 39 s to grow at ``cambrain check`` and 9 s a control step to run. A
+    component that costs work calls :meth:`spend` when it is bound, with the scenario-wide
+    limits of that kind of work (its plugin knows them); past a limit the scenario is
+    refused, naming the component that went over. ``step``: work per control step;
+    ``build``: work done once, when it is built.
+    """
+
+    spent: dict[str, list[float]] = attrs.field(factory=dict)
+
+    def spend(self, unit: str, *, step: float = 0.0, build: float = 0.0,
+              step_limit: float = math.inf, build_limit: float = math.inf) -> None:
+        total = self.spent.setdefault(unit, [0.0, 0.0])
+        for i, (amount, limit, when) in enumerate(((step, step_limit, "per control step"),
+                                                   (build, build_limit, "to build"))):
+            if total[i] + amount > limit:
+                raise ValueError(f"with the components before it, this one makes "
+                                 f"{total[i] + amount:,.0f} {unit} {when}; a scenario may "
+                                 f"have at most {limit:,.0f}")
+        total[0] += step
+        total[1] += build
+
+
 @attrs.frozen
 class BuildContext:
     """Handed to a component's optional ``bind(context)`` once the scenario is known.
@@ -22,6 +49,8 @@ class BuildContext:
     A component that needs the arena (a region, a lamp) or a file next to the scenario
     checks it here and raises ``ValueError`` with a plain message if it is wrong; a message
     that starts with a parameter's name (``speed must be ...``) is reported under its key.
+
+    ``budget`` sums the work the build's components declare (:class:`WorkBudget`).
 
     ``spec`` is the backend's :class:`~cambrain.core.spec.BackendSpec` (None while the
     backend itself is being bound): a component reads its readings' ranges and shapes and the
@@ -37,6 +66,8 @@ class BuildContext:
     sensors: tuple[str, ...] = ()
     goals: tuple[str, ...] = ()
     spec: BackendSpec | None = None
+    #: one object for the whole build (``attrs.evolve`` passes it on)
+    budget: WorkBudget = attrs.field(factory=WorkBudget, eq=False)
 
     @property
     def max_speed(self) -> float:

@@ -120,3 +120,31 @@ CASES += [  # parameters of built-in kinds: a bool or a string is not a number
         "check", PROGRAMMED, "--set", 'behaviors.following_light.dark="-inf"'),
         expect=("dark",)),
 ]
+
+
+def _many_modules(n: int, steps_per_action: int) -> tuple[tuple[str, str], ...]:
+    """The simple arena with ``n`` more CoDi behaviours, all naming one module file."""
+    import json
+
+    from .test_modules import SIMPLE as SIMPLE_TEXT
+    from .test_modules import mutated
+
+    extra = "".join(f'\n[behaviors.extra{i}]\nkind = "codi"\nmodule = "m.json"\n'
+                    for i in range(n))
+    module = json.dumps(mutated(("io", "steps_per_action"), steps_per_action))
+    return (("s.toml", SIMPLE_TEXT + extra), ("m.json", module))
+
+
+CASES += [  # each module within its own limit, too many together
+    HostileCase("32 CoDi modules that together signal too much per step",
+                ("check", "s.toml"), files=_many_modules(32, 1024),
+                expect=("per control step", "a scenario may have at most")),
+]
+
+
+def test_many_small_modules_are_within_the_budget(tmp_path):
+    from .harness import cambrain, write_files
+
+    write_files(tmp_path, _many_modules(20, 12))
+    answer = cambrain(["check", "s.toml"], tmp_path)
+    assert answer.code == 0, answer.describe()

@@ -17,7 +17,7 @@ from cambrain.core import BuildContext, MotorCommand, Percept
 from .controller import Controller
 from .growth import Grown, grow
 from .image import cell_type_image
-from .limits import MAX_GROWTH_WORK, growth_cap
+from .limits import MAX_GROWTH_WORK, SCENARIO_GROWTH_WORK, SCENARIO_SIGNAL_WORK, growth_cap
 from .module_file import (
     ModuleFile,
     ModuleFileError,
@@ -92,6 +92,16 @@ class CoDiModule:
     def _load(self, base_dir: Path, context: BuildContext | None = None) -> None:
         module, source = _resolve(self.module, base_dir)
         reading = None if context is None else context.reading(module.io.reading)
+        if context is not None:  # before growing: the budget bounds check time too
+            cells = math.prod(module.space)
+            try:
+                context.budget.spend("CoDi cell updates",
+                                     step=cells * module.io.steps_per_action,
+                                     build=cells * growth_cap(cells),
+                                     step_limit=SCENARIO_SIGNAL_WORK,
+                                     build_limit=SCENARIO_GROWTH_WORK)
+            except ValueError as exc:
+                raise ModuleFileError(source, str(exc)) from None
         grown = grow_module(module, source)
         try:
             self._controller = Controller(grown, threshold=module.threshold,

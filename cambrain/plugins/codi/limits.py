@@ -41,6 +41,11 @@ MAX_GROWTH_WORK = 1 << 24
 MAX_STEPS_PER_ACTION = 1024
 #: cells x signalling steps per control step (about 0.1 s per control step at 50 ns a cell)
 MAX_SIGNAL_WORK = 1 << 21
+#: all the CoDi modules of one scenario together: signalling work per control step (twice
+#: the largest module; about 0.3 s a step at worst on this project's machines) and growth
+#: work at build (four of the largest growths)
+SCENARIO_SIGNAL_WORK = 2 * MAX_SIGNAL_WORK
+SCENARIO_GROWTH_WORK = 4 * MAX_GROWTH_WORK
 #: input cells of a module file: one per value of the reading it takes; the module file
 #: format fixes the Khepera's ring of 8 for now (a bound module is also checked against the
 #: backend's declared reading, so another robot's reading size is refused by name)
