@@ -54,7 +54,8 @@ def module_policy(make: Callable[[], object], n: int) -> Policy:
     def act(ir: np.ndarray, light: np.ndarray) -> np.ndarray:
         out = np.empty((n, 2))
         for i, m in enumerate(modules):
-            c = m.act(Percept(ir=ir[i], light=light[i], battery=1.0, battery_max=1.0))
+            c = m.act(Percept(readings={"ir": ir[i], "light": light[i]}, battery=1.0,
+                              battery_max=1.0))
             out[i] = (c.left, c.right)
         return out
 
