@@ -25,19 +25,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from cambrain.core import CambrainError
-from cambrain.core.atomic import replaceable
-
-
-def why_not_writable(path: Path, exc: OSError) -> str:
-    """The reason a file cannot be made at ``path``, for people: "File exists" from mkdir
-    means that a folder on the way is a file."""
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                return f"{parent} is a file, not a folder"
-            break
-    return exc.strerror or str(exc)
-
+from cambrain.core.atomic import replaceable, why_not_writable
 
 #: Columns of a console that is not a terminal: wide enough that no line ever wraps.
 PIPE_WIDTH = 10_000

@@ -33,6 +33,17 @@ def replaceable(path: str | Path) -> Path:
     return target
 
 
+def why_not_writable(path: Path, exc: OSError) -> str:
+    """The reason a file cannot be made at ``path``, for people: "File exists" from mkdir
+    means that a folder on the way is a file."""
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                return f"{parent} is a file, not a folder"
+            break
+    return exc.strerror or str(exc)
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | Path, mode: str = "wb", *, exclusive: bool = False) -> Iterator[IO]:
     """Write to a temporary file in the target's folder, fsync, then ``os.replace``.

@@ -19,7 +19,7 @@ from typing import Any
 import rerun as rr
 
 from cambrain.core import CambrainError, RunResult, StepRecord, hookimpl
-from cambrain.core.atomic import replaceable
+from cambrain.core.atomic import replaceable, why_not_writable
 
 from .blueprint import run_blueprint
 from .cells import cell_image
@@ -51,16 +51,6 @@ def sink_kind(sink: str) -> str:
     raise CambrainError(f"--rerun must be 'spawn', a rerun+http://HOST:PORT/proxy URL or a "
                         f"FILE.rrd, got '{sink}'")
 
-
-def why_not_writable(path: Path, exc: OSError) -> str:
-    """The reason a file cannot be made at ``path``, for people: "File exists" from mkdir
-    means that a folder on the way is a file."""
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                return f"{parent} is a file, not a folder"
-            break
-    return exc.strerror or str(exc)
 
 
 class RecordingFile:
