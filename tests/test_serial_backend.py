@@ -17,6 +17,7 @@ import pytest
 from cambrain.cli import emulate_cmd
 from cambrain.core import ScenarioError, build, load_scenario
 from cambrain.core.arena import Arena, Box, Circle, Lamp
+from cambrain.core.battery import Battery
 from cambrain.plugins.khepera_serial import KheperaSerialBackend
 from cambrain.plugins.khepera_serial import emulator as emu
 from cambrain.plugins.khepera_serial import facts as fs
@@ -220,11 +221,11 @@ def test_odometry_follows_a_straight_line_and_a_turn_on_the_spot():
 
 def test_battery_steps_like_the_simulator_and_constant_does_not_drain():
     from cambrain.core.arena import BatterySpec
-    b = fs.BatteryModel(BatterySpec(initial=3, max=10, cost_per_step=1, recharge_per_step=4))
+    b = Battery(BatterySpec(initial=3, max=10, cost_per_step=1, recharge_per_step=4))
     b.reset()
     assert [b.step(False, True), b.step(True, False), b.step(True, True)] == [0, 0, 4]
     assert b.level == 4  # 3 - 1 - 1 - 1 + 4
-    c = fs.BatteryModel(BatterySpec(initial=3), constant=True)
+    c = Battery(BatterySpec(initial=3), constant=True)
     c.reset()
     assert c.step(False, False) == 0 and c.level == 3 and c.alive
 

@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 
 from cambrain.core.arena import Arena, RobotSpec
+from cambrain.core.battery import Battery, stopped
 from cambrain.core.spec import BackendSpec
 from cambrain.core.types import MotorCommand, Percept, Pose
 
 from . import params
 from .batch import KheperaBatch
-from .battery import STOPPED_SPEED, Battery
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE, sensor_layout
 from .sensing import RAYS_PER_SENSOR
 from .spec import khepera_spec
@@ -72,9 +72,9 @@ class KheperaBackend:
         cmd[0, 0], cmd[0, 1] = left, right
         fields = self.batch.step_arrays(cmd)
         x, y = fields[2][0, :2].tolist()
-        stopped = abs(left) < STOPPED_SPEED and abs(right) < STOPPED_SPEED
+        halted = stopped(left, right)
         inside = self._recharge is not None and self._recharge.contains(x, y)
-        recharged = self.battery.step(stopped, inside)
+        recharged = self.battery.step(halted, inside)
         return self._percept(*fields, recharged=recharged)
 
     @property

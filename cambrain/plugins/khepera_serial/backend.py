@@ -42,6 +42,7 @@ import numpy as np
 import serial
 
 from cambrain.core.arena import Arena, RobotSpec
+from cambrain.core.battery import Battery
 from cambrain.core.spec import Action, BackendSpec, Fact, GeometryKey, Reading
 from cambrain.core.types import MotorCommand, Percept, Pose
 
@@ -120,7 +121,7 @@ class KheperaSerialBackend:
         self._light_setup(light_reach, light_region_radius)
         self.link = Link(self.port, baud, timeout, retries,
                          _number("reconnect_wait", reconnect_wait, 0.0, 10.0))
-        self.battery = fs.BatteryModel(robot.battery, constant=battery == "constant")
+        self.battery = Battery(robot.battery, constant=battery == "constant")
         self.odometry = fs.Odometry(self.wheel_base)
         self.late_steps = 0
         self.steps = 0

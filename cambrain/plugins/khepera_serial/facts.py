@@ -5,7 +5,8 @@ simulator reports from ground truth are estimated here from *declared sources*:
 
 - battery (``battery``): ``"steps"`` runs the scenario's battery model on the step count
   (cost per step, refilled while stopped inside the recharge region as estimated below),
-  exactly the simulator's rule; ``"constant"`` keeps the initial level (nothing drains).
+  the simulator's own model (``cambrain.core.battery``); ``"constant"`` keeps the initial
+  level (nothing drains).
 - pose (``pose``): ``"odometry"`` integrates the wheel encoders (``H``) from the scenario's
   start pose; it drifts whenever a wheel slips, notably against a wall. ``"tracker"`` asks
   the emulator's ground-truth pose (``Y``, simulator only), the place of an overhead
@@ -25,42 +26,13 @@ import math
 import attrs
 import numpy as np
 
-from cambrain.core.arena import Arena, BatterySpec, Circle
+from cambrain.core.arena import Arena, Circle
 
 from .protocol import MM_PER_PULSE
 
-STOPPED_SPEED = 1e-6  # mm/s: both commanded speeds below this count as stopped (as simulated)
 NO_LAMP_DISTANCE = 1e9  # mm: distance_to_light when the arena has no lamp (as simulated)
 LIGHT_DARK, LIGHT_BRIGHT = 500.0, 50.0  # the simulator's ambient range
 SENSOR_RING = 26.0  # mm: the light sensors' distance from the robot's centre (Khepera I)
-
-
-@attrs.define
-class BatteryModel:
-    """The paper's battery run on the step count: -cost per step, refilled while stopped in
-    the recharge region. ``constant`` keeps the initial level."""
-
-    spec: BatterySpec
-    constant: bool = False
-    level: float = 0.0
-
-    def reset(self) -> None:
-        self.level = self.spec.initial
-
-    def step(self, stopped: bool, in_region: bool) -> float:
-        """Pay one step, recharge if stopped inside; returns the amount recharged."""
-        if self.constant:
-            return 0.0
-        self.level = max(self.level - self.spec.cost_per_step, 0.0)
-        if not (stopped and in_region and self.spec.recharge_per_step > 0):
-            return 0.0
-        before = self.level
-        self.level = min(self.level + self.spec.recharge_per_step, self.spec.max)
-        return self.level - before
-
-    @property
-    def alive(self) -> bool:
-        return self.level > 0.0
 
 
 @attrs.define

@@ -27,11 +27,11 @@ from cambrain.core import (
     Reading,
     RobotSpec,
 )
+from cambrain.core.battery import Battery, stopped
 
 from .rays import cast, clearance, discs, segments
 
 RAYS = 16
-STOPPED = 1e-6  # mm/s: both wheels below it count as stopped (for the battery)
 
 
 class PointBot:
@@ -72,7 +72,8 @@ class PointBot:
                       GeometryKey("wheel_base", "distance between the wheels, mm"),
                       GeometryKey("walls", "[x0, y0, x1, y1] of the border and box sides, mm")))
         self.pose = [robot.x, robot.y, robot.heading]
-        self.battery = robot.battery.initial
+        self.battery = Battery(robot.battery)
+        self.battery.reset()
         self.time = 0.0
 
     def spec(self) -> BackendSpec:
@@ -84,11 +85,12 @@ class PointBot:
 
     @property
     def alive(self) -> bool:
-        return self.battery > 0.0
+        return self.battery.alive
 
     def reset(self, seed: int) -> Percept:
         self.pose = [self.robot.x, self.robot.y, self.robot.heading]
-        self.battery, self.time = self.robot.battery.initial, 0.0
+        self.battery.reset()
+        self.time = 0.0
         return self._percept(bumped=False, recharged=0.0)
 
     def step(self, command: MotorCommand) -> Percept:
@@ -106,14 +108,9 @@ class PointBot:
         bumped = clearance(np.array([nx, ny]), self.arena) < self.radius
         self.pose = [x, y, nh] if bumped else [nx, ny, nh]
         self.time += self.dt
-        spec = self.robot.battery
-        self.battery = max(self.battery - spec.cost_per_step, 0.0)
-        region = self.arena.regions.get(spec.region)
-        recharged = 0.0
-        if abs(left) < STOPPED and abs(right) < STOPPED and region is not None \
-                and region.contains(self.pose[0], self.pose[1]):
-            recharged = min(spec.recharge_per_step, spec.max - self.battery)
-            self.battery += recharged
+        region = self.arena.regions.get(self.robot.battery.region)
+        inside = region is not None and region.contains(self.pose[0], self.pose[1])
+        recharged = self.battery.step(stopped(left, right), inside)
         return self._percept(bumped=bumped, recharged=recharged)
 
     def _percept(self, bumped: bool, recharged: float) -> Percept:
@@ -123,6 +120,6 @@ class PointBot:
         info = {"bumped": 1.0 if bumped else 0.0, "recharged": float(recharged)}
         for name, shape in self._regions:
             info[f"in_{name}"] = 1.0 if shape.contains(x, y) else 0.0
-        return Percept({"range": ranges}, battery=self.battery,
+        return Percept({"range": ranges}, battery=self.battery.level,
                        battery_max=self.robot.battery.max, info=info, pose=Pose(x, y, h),
                        time=self.time)
