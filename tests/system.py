@@ -56,8 +56,9 @@ def vulkan_missing() -> str | None:
         return f"the Vulkan loader {loader} does not load ({exc}): {hint}"
     manifests = _icd_manifests()
     if not any(_driver_library_exists(m) for m in manifests):
-        where = ", ".join(ICD_DIRS)
-        return f"no Vulkan driver for the headless rerun viewer (no ICD in {where}): {hint}"
+        named = os.environ.get("VK_ICD_FILENAMES") or os.environ.get("VK_DRIVER_FILES")
+        where = f"the manifests VK_ICD_FILENAMES names: {named}" if named else ", ".join(ICD_DIRS)
+        return f"no Vulkan driver for the headless rerun viewer (no driver in {where}): {hint}"
     return None
 
 
