@@ -17,6 +17,12 @@ import attrs
 LARGEST = 1e12
 
 
+def is_number(value: object) -> bool:
+    """A finite int or float that is not a bool: what a scenario means by a number."""
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
 def _name(field: attrs.Attribute) -> str:
     """The parameter's name in a scenario: its alias (``value`` for ``value_``) if it has one."""
     return field.alias or field.name

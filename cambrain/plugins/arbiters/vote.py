@@ -8,15 +8,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from cambrain.core import Behavior, BuildContext, Decision, MotorCommand, Situation
+from cambrain.core.converters import is_number
 
 KERNELS = ("gaussian", "triangular")
 #: 201 x 201 = 40,401 candidates, each voted on by every behaviour every step
 MAX_RESOLUTION = 201
 
-
-def _is_number(value: object) -> bool:
-    return (isinstance(value, int | float) and not isinstance(value, bool)
-            and math.isfinite(value))
 
 
 class VoteArbiter:
@@ -38,9 +35,9 @@ class VoteArbiter:
                 or not 2 <= resolution <= MAX_RESOLUTION):
             raise ValueError(f"resolution must be an integer in 2..{MAX_RESOLUTION} (a "
                              f"resolution^2 grid of candidates), got {resolution!r}")
-        if max_speed is not None and not (_is_number(max_speed) and max_speed >= 1.0):
+        if max_speed is not None and not (is_number(max_speed) and max_speed >= 1.0):
             raise ValueError(f"max_speed must be a finite number >= 1 (mm/s), got {max_speed!r}")
-        if width is not None and not (_is_number(width) and 1e-3 <= width <= 1e6):
+        if width is not None and not (is_number(width) and 1e-3 <= width <= 1e6):
             raise ValueError(f"width must be a number in 0.001..1e6 (mm/s), got {width!r}")
         if kernel not in KERNELS:
             raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")

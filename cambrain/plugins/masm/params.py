@@ -2,22 +2,18 @@
 
 from __future__ import annotations
 
-import math
-
 import attrs
 
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+from cambrain.core.converters import is_number
 
 
 def _positive(instance: object, attribute: attrs.Attribute, value: float) -> None:
-    if not (_is_number(value) and value > 0):
+    if not (is_number(value) and value > 0):
         raise ValueError(f"{attribute.name} must be a finite number > 0, got {value!r}")
 
 
 def _non_negative(instance: object, attribute: attrs.Attribute, value: float) -> None:
-    if not (_is_number(value) and value >= 0):
+    if not (is_number(value) and value >= 0):
         raise ValueError(f"{attribute.name} must be a finite number >= 0, got {value!r}")
 
 
