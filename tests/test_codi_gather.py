@@ -1,4 +1,4 @@
-"""The gather engine for small populations follows the same rule as the bit-packed one."""
+"""The gather engine and the compiled kernel follow the same rule as the bit-packed engine."""
 
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ from cambrain.plugins.codi import (
     grow,
     random_chromosomes,
 )
-from cambrain.plugins.codi.gather import GATHER_EXTRA_CELLS, GatherNetwork, network
+from cambrain.plugins.codi.compiled import CompiledNetwork
+from cambrain.plugins.codi.gather import COMPILED_MAX_CELLS, GatherNetwork, network
 
 spaces = st.sampled_from([(4, 4), (5, 6), (8, 8), (10, 9), (12, 12), (4, 5, 4), (6, 8, 6)])
 
@@ -39,13 +40,19 @@ def test_gather_equals_bit_packed_step_by_step(space, density, seed, torus, thre
     io = IOMapping.default(space, n_inputs=n_inputs) if n_inputs else None
     grown = grow(random_chromosomes(rng, population, space, density), io, torus=torus)
     packed, gather = Network(grown, threshold), GatherNetwork(grown, threshold)
-    for _ in range(4):  # several calls: state carries over between control steps
-        spikes = rng.random((6, population, n_inputs)) < rate if io else None
-        assert (packed.step(6, spikes) == gather.step(6, spikes)).all()
+    compiled = CompiledNetwork(grown, threshold)
+    for n in (6, 1, 6, 3):  # several calls: state carries over between control steps
+        spikes = rng.random((n, population, n_inputs)) < rate if io else None
+        fired = gather.step(n, spikes)
+        assert (packed.step(n, spikes) == fired).all()
+        assert (compiled.step(n, spikes) == fired).all()
         assert_same_state(packed, gather)
-    packed.reset(), gather.reset()
+        assert_same_state(compiled, gather)
+    for net in (packed, gather, compiled):
+        net.reset()
     assert_same_state(packed, gather)
-    assert not gather.excitatory().any() and not gather.accumulators().any()
+    assert_same_state(compiled, gather)
+    assert not compiled.excitatory().any() and not compiled.accumulators().any()
 
 
 @settings(max_examples=40, deadline=None)
@@ -60,17 +67,25 @@ def test_gather_equals_bit_packed_on_arbitrary_hand_drawn_structures(seed, torus
     ct[(slice(None), *io.index(io.inputs))] = INPUT
     gate = rng.integers(0, 4, (P, *space)).astype(np.uint8)
     grown = Grown.from_arrays(ct, gate, rng.random((P, *space)) < 0.4, io, torus=torus)
-    nets = Network(grown, threshold), GatherNetwork(grown, threshold)
+    nets = Network(grown, threshold), GatherNetwork(grown, threshold), \
+        CompiledNetwork(grown, threshold)
     exc, inh = rng.random((2, P, *space)) < 0.3
     acc = rng.integers(-8, 8, (P, *space))
     for net in nets:
         net.set_state(excitatory=exc, inhibitory=inh, accumulators=acc)
-    for _ in range(5):
+    for k in range(5):
         spikes = rng.random((3, P, 4)) < 0.5
-        assert (nets[0].step(3, spikes) == nets[1].step(3, spikes)).all()
-        assert_same_state(*nets)
-    assert (nets[0].step(4) == nets[1].step(4)).all()  # no inputs: the cells keep theirs
-    assert_same_state(*nets)
+        fired = [net.step(3, spikes) for net in nets]
+        assert (fired[0] == fired[1]).all() and (fired[2] == fired[1]).all()
+        assert_same_state(nets[0], nets[1])
+        assert_same_state(nets[2], nets[1])
+        if k == 2:  # a state set by hand between steps, again
+            for net in nets:
+                net.set_state(excitatory=inh, accumulators=-acc // 2)
+    fired = [net.step(4) for net in nets]  # no inputs: the cells keep theirs
+    assert (fired[0] == fired[1]).all() and (fired[2] == fired[1]).all()
+    assert_same_state(nets[0], nets[1])
+    assert_same_state(nets[2], nets[1])
 
 
 def test_set_state_is_read_back_and_checks_shapes():
@@ -78,7 +93,7 @@ def test_set_state_is_read_back_and_checks_shapes():
     grown = grow(random_chromosomes(rng, 2, (10, 8), 0.2), IOMapping.default((10, 8)))
     exc = rng.random((2, 10, 8)) < 0.3
     acc = rng.integers(-8, 8, (2, 10, 8))
-    for engine in (Network, GatherNetwork):
+    for engine in (Network, GatherNetwork, CompiledNetwork):
         net = engine(grown)
         net.set_state(excitatory=exc, inhibitory=~exc, accumulators=acc)
         assert (net.excitatory() == exc).all() and (net.accumulators() == acc).all()
@@ -91,27 +106,32 @@ def test_set_state_is_read_back_and_checks_shapes():
 
 def test_network_picks_the_faster_engine_for_the_population():
     rng = np.random.default_rng(0)
-    fits = GATHER_EXTRA_CELLS // 144 + 1  # 12 x 12 modules
+    fits = COMPILED_MAX_CELLS // 144  # 12 x 12 modules
     assert isinstance(network(grow(random_chromosomes(rng, fits, (12, 12), 0.1))),
-                      GatherNetwork)
+                      CompiledNetwork)
     assert isinstance(network(grow(random_chromosomes(rng, fits + 1, (12, 12), 0.1))), Network)
-    for space in [(32, 32), (12, 12, 12), (24, 24, 24)]:  # one module: always gather
-        assert isinstance(network(grow(random_chromosomes(rng, 1, space, 0.1))), GatherNetwork)
+    for space in [(32, 32), (12, 12, 12), (24, 24, 24)]:  # one module: always compiled
+        assert isinstance(network(grow(random_chromosomes(rng, 1, space, 0.1))),
+                          CompiledNetwork)
 
 
 def test_modules_without_inputs_and_bad_arguments():
     io = IOMapping.default((8, 8), n_inputs=0)
     grown = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1), io)
     assert GatherNetwork(grown).step(5).shape == (5, 1, 2)
+    assert (CompiledNetwork(grown).step(5) == GatherNetwork(grown).step(5)).all()
+    assert CompiledNetwork(grown).step(0).shape == (0, 1, 2)
     grown = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1),
                  IOMapping.default((8, 8)))
     with pytest.raises(ValueError, match="threshold"):
         GatherNetwork(grown, 0)
-    with pytest.raises(ValueError, match="inputs must have shape"):
-        GatherNetwork(grown).step(3, np.zeros((3, 1, 7), bool))
+    for engine in (GatherNetwork, CompiledNetwork):
+        with pytest.raises(ValueError, match="inputs must have shape"):
+            engine(grown).step(3, np.zeros((3, 1, 7), bool))
     bare = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1))
-    with pytest.raises(ValueError, match="no input cells"):
-        GatherNetwork(bare).step(1, np.zeros((1, 1, 8), bool))
+    for engine in (GatherNetwork, CompiledNetwork):
+        with pytest.raises(ValueError, match="no input cells"):
+            engine(bare).step(1, np.zeros((1, 1, 8), bool))
 
 
 def test_hand_drawn_structures_must_make_the_input_cells_inputs():

@@ -8,8 +8,9 @@ index arrays (for every cell and face, the flat index of the neighbour it listen
 of an always-silent slot), so one step is about 15 numpy calls that gather
 ``population x cells x faces`` one-byte codes. Each cell holds a 2-bit code, bit 0
 excitatory and bit 1 inhibitory, as the two channels of the packed network; accumulators
-are int8. :func:`network` picks the faster of the two for a population; both give the same
-spikes, cell for cell (``tests/test_codi_gather.py``).
+are int8. Both give the same spikes, cell for cell (``tests/test_codi_gather.py``); a run
+steps this state with the compiled kernel of :mod:`.compiled`, and :func:`network` picks
+that or the packed engine for a population.
 """
 
 from __future__ import annotations
@@ -35,17 +36,21 @@ from .signalling import (
 _NET = np.array([0, 1, -1, 0], dtype=np.int8)
 EXC, INH = np.uint8(1), np.uint8(2)
 
-#: Measured per signalling step in 2-D: gather about 10 us + 0.041 us per cell of every
-#: module, packed about 72 us + 0.038 us per cell of one module (up to 64 modules). So
-#: gather is the faster while (population - 1) x cells stays under about 1,500: always for
-#: one module, up to 11 of 12 x 12, 2 of 32 x 32 (docs/performance.md, CoDi).
-GATHER_EXTRA_CELLS = 1500
+#: The compiled per-cell kernel (:mod:`.compiled`) costs about 4 ns per cell of every
+#: module and step, the packed engine about 140-200 us per step up to 64 modules: the
+#: kernel is the faster up to about 40,000 cells in all (one module of any allowed size,
+#: 270 of 12 x 12, 40 of 32 x 32); ``python benchmarks/bench_codi.py --crossover``.
+#: The gather engine is the kernel's reference (tests compare them cell for cell).
+COMPILED_MAX_CELLS = 40_000
 
 
 def network(grown: Grown, threshold: int = 2) -> Network | GatherNetwork:
-    """The faster signalling engine for this population; both follow the same rule."""
-    if (grown.population - 1) * math.prod(grown.space) <= GATHER_EXTRA_CELLS:
-        return GatherNetwork(grown, threshold)
+    """The faster signalling engine for this population (compiled for few cells, bit-packed
+    for many); all engines follow the same rule."""
+    from .compiled import CompiledNetwork  # imports this module
+
+    if grown.population * math.prod(grown.space) <= COMPILED_MAX_CELLS:
+        return CompiledNetwork(grown, threshold)
     return Network(grown, threshold)
 
 

@@ -1,0 +1,87 @@
+"""The signalling engine a run uses: :class:`~.gather.GatherNetwork`'s rule and state,
+stepped by the compiled kernel of :mod:`.kernels`.
+
+The gather engine stays the reference (it is what ``tests/test_codi_gather.py`` compares
+with the bit-packed one, and this with both). After ``set_state`` the first step is the
+gather engine's, because a state set by hand may put codes or accumulators on cells the
+compiled lists never visit (blank cells, which one step silences).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gather import GatherNetwork
+from .growth import Grown
+from .kernels import compressed, signal_steps
+from .signalling import ACC_FLOOR, checked_spikes
+
+
+class CompiledNetwork(GatherNetwork):
+    """A grown population stepped by one compiled call per ``step(n)``; the API of ``Network``."""
+
+    def __init__(self, grown: Grown, threshold: int = 2) -> None:
+        super().__init__(grown, threshold)
+        P, N = self.population, self._n
+        cell_base = (np.arange(P) * (N + 1))[:, None]
+        silent = np.repeat(cell_base[:, 0] + N, N)
+        flat_cell = (cell_base + np.arange(N)).reshape(-1)  # cell (acc) index -> code index
+        rows, ptr, src = compressed(self._cell_src.reshape(P * N, -1), silent)
+        self._relay = (flat_cell[rows], ptr, src)
+        rows, ptr, src = compressed(self._neuron_src.reshape(P * N, -1), silent)
+        neurons = np.flatnonzero(self._neuron_code.reshape(-1))  # every neuron, even unwired
+        listened = np.zeros(P * N, np.intp)
+        listened[rows] = np.diff(ptr)
+        n_ptr = np.zeros(len(neurons) + 1, np.intp)
+        np.cumsum(listened[neurons], out=n_ptr[1:])
+        # rows are ascending and a subset of neurons: their sources stay in the same order
+        self._neuron = (flat_cell[neurons], neurons, n_ptr, src)
+        self._neuron_code_flat = self._neuron_code.reshape(-1)[neurons]
+        if self.grown.io is not None:
+            self._in_flat = (cell_base + self._in).reshape(-1)
+            self._out_flat = (cell_base + self._out).reshape(-1)
+            self._in_code_flat = self._in_code.reshape(-1)
+        else:
+            self._in_flat = self._out_flat = np.zeros(0, np.intp)
+            self._in_code_flat = np.zeros(0, np.uint8)
+        self._scratch = np.zeros(len(self._relay[0]) + len(neurons), np.uint8)
+
+    def reset(self) -> None:
+        super().reset()
+        self._dirty = False
+
+    def set_state(self, excitatory: np.ndarray | None = None,
+                  inhibitory: np.ndarray | None = None,
+                  accumulators: np.ndarray | None = None) -> None:
+        super().set_state(excitatory, inhibitory, accumulators)
+        self._dirty = True
+
+    def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:
+        """``n`` synchronous steps; ``inputs`` ``bool [n, P, n_in]`` or None (silent);
+        returns ``bool [n, P, n_out]``, which output neurons fired at each step."""
+        P = self.population
+        out = np.empty((n, P, self.n_outputs), bool)
+        if inputs is not None:
+            spikes = checked_spikes(inputs, n, P, self.n_inputs, self.grown.io is not None)
+        if not n:
+            return out
+        if self._dirty:
+            out[0] = GatherNetwork.step(self, 1, None if inputs is None else spikes[:1])[0]
+            self._dirty = False
+            if n == 1:
+                return out
+            done = 1
+        else:
+            done = 0
+        if inputs is None:  # input cells (never wired: growth makes them INPUT) go silent
+            spikes = np.zeros((n - done, len(self._in_flat)), bool)
+        else:
+            spikes = spikes[done:].reshape(n - done, -1)
+        relay, relay_ptr, relay_src = self._relay
+        neuron, neuron_acc, neuron_ptr, neuron_src = self._neuron
+        signal_steps(self._code.reshape(-1), self._acc.reshape(-1), relay, relay_ptr,
+                     relay_src, neuron, neuron_acc, self._neuron_code_flat,
+                     neuron_ptr, neuron_src, self._in_flat, self._in_code_flat, spikes,
+                     self._out_flat, out[done:].reshape(n - done, -1), self.threshold,
+                     ACC_FLOOR, self._scratch)
+        return out
