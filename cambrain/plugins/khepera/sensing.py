@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import kernels
 from .ir_models import IR_RESPONSES
 from .raycast import RayCaster
 from .robot import N_SENSORS, RAYS_PER_SENSOR, ray_layout, sensor_layout
@@ -27,21 +28,23 @@ LIGHT_START, LIGHT_FLOOR, LIGHT_DROP = 500.0, 50.0, 450.0
 SENSOR_RADIUS = 26.0  # mm: every sensor lies within this distance of the centre
 
 
-class Sensing:
-    """Computes readings for poses [N, 3] (x, y, heading)."""
+class NumpySensing:
+    """Computes readings for poses [N, 3] (x, y, heading) with numpy array operations
+    (the reference of :class:`Sensing`, which compiles the IR narrow phase and the light
+    law)."""
 
     def __init__(self, world: WorldArrays, ir_model: str = "khepera") -> None:
         self.response, self.ir_range = IR_RESPONSES[ir_model]
         origins, angles = ray_layout()
         reach = self.ir_range + float(np.hypot(*origins.T).max()) + 1.0
         self.caster = RayCaster(world, reach)
-        self._ray_origin = origins[:, 0] + 1j * origins[:, 1]  # robot frame, complex
-        self._ray_dir = np.exp(1j * angles)
+        # robot frame: ray origins and unit directions; sensor positions and exp(-i axis)
+        self._ray = (origins[:, 0], origins[:, 1], np.cos(angles), np.sin(angles))
         pos, axis = sensor_layout()
-        self._sensor_pos = (pos[:, 0] + 1j * pos[:, 1])[:, None]  # [8, 1]
-        self._sensor_axis_conj = np.exp(-1j * axis)[:, None]
+        self._sensor = (pos[:, 0:1], pos[:, 1:2], np.cos(-axis)[:, None],
+                        np.sin(-axis)[:, None])  # each [8, 1]
         lamps = world.lamps
-        self._lamp = lamps[:, 0] + 1j * lamps[:, 1]
+        self._lamp_x, self._lamp_y = lamps[:, 0], lamps[:, 1]
         self._reach = lamps[:, 2]
         self._drop_per_mm = LIGHT_DROP / lamps[:, 2]
         self._lit_reach = self._reach + SENSOR_RADIUS  # a lamp farther away lights no sensor
@@ -55,11 +58,14 @@ class Sensing:
         return self.caster.narrow_phase(near, *self._rays(poses))
 
     def _rays(self, poses: np.ndarray) -> tuple[np.ndarray, ...]:
-        """World-frame ray origins and unit directions: ox, oy, dx, dy, each [N, 24]."""
-        rot = np.exp(1j * poses[:, 2:3])
-        o = (poses[:, 0:1] + 1j * poses[:, 1:2]) + rot * self._ray_origin
-        d = rot * self._ray_dir
-        return o.real, o.imag, d.real, d.imag
+        """World-frame ray origins and unit directions: ox, oy, dx, dy, each [N, 24].
+        Rotations in real arithmetic, each product rounded (numpy's complex product may
+        fuse a multiply-add, differently on different machines)."""
+        c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
+        orx, ory, drx, dry = self._ray
+        ox = poses[:, 0:1] + (c * orx - s * ory)
+        oy = poses[:, 1:2] + (c * ory + s * orx)
+        return ox, oy, c * drx - s * dry, c * dry + s * drx
 
     def ir_raw(self, poses: np.ndarray) -> np.ndarray | None:
         """Noise-free IR readings [N, 8] (float, 0..1023); None when every ray misses."""
@@ -73,21 +79,27 @@ class Sensing:
         distance [N] from each robot centre to its nearest lamp (inf if there is none).
         The readings are None when every lamp is out of reach of every robot (all 500)."""
         n = poses.shape[0]
-        if not len(self._lamp):
+        if not len(self._lamp_x):
             return None, np.full(n, np.inf)
-        rel = self._lamp - (poses[:, 0:1] + 1j * poses[:, 1:2])  # [N, L] centre -> lamp
-        centre_d = np.abs(rel)
+        relx = self._lamp_x - poses[:, 0:1]  # [N, L] centre -> lamp
+        rely = self._lamp_y - poses[:, 1:2]
+        centre_d = np.hypot(relx, rely)
         nearest = centre_d.min(axis=1)
         if not (centre_d < self._lit_reach).any():
             return None, nearest
         # lamps in the robot frame, then relative to each sensor: v [N, 8, L]
-        v = (rel * np.exp(-1j * poses[:, 2:3]))[:, None, :] - self._sensor_pos
-        d = np.abs(v) + 1e-12
-        cos_a = (v * self._sensor_axis_conj).real / d
+        c, s = np.cos(-poses[:, 2:3]), np.sin(-poses[:, 2:3])
+        sx, sy, ac, as_ = self._sensor
+        vx = (relx * c - rely * s)[:, None, :] - sx
+        vy = (relx * s + rely * c)[:, None, :] - sy
+        d = np.hypot(vx, vy) + 1e-12
+        cos_a = (vx * ac - vy * as_) / d
         # cos(1.5 a) = cos(a/2) (2 cos a - 1): >= 0 exactly when |a| <= 60 deg
         lobe = np.sqrt(0.5 + 0.5 * cos_a) * np.maximum(2.0 * cos_a - 1.0, 0.0)
         drop = lobe * np.maximum(self._reach - d, 0.0) * self._drop_per_mm
-        total = drop[:, :, 0] if drop.shape[2] == 1 else drop.sum(axis=2)  # sum of one: itself
+        total = drop[:, :, 0]
+        for m in range(1, drop.shape[2]):  # lamps in order (numpy's sum would pair them)
+            total = total + drop[:, :, m]
         return np.maximum(LIGHT_START - total, LIGHT_FLOOR), nearest
 
     def read(self, poses: np.ndarray,
@@ -100,6 +112,51 @@ class Sensing:
         light, lamp_distance = self.light_raw(poses)
         light = noise.blank_light() if light is None else light_counts(light, noise.light_mult)
         return ir, light, lamp_distance
+
+
+class Sensing(NumpySensing):
+    """Readings for poses [N, 3] by the compiled kernels of :mod:`.kernels`: one call for
+    the broad and narrow IR phase of all robots, one for the light law; the same values as
+    :class:`NumpySensing`, bit for bit (``tests/test_khepera_kernels.py``)."""
+
+    def __init__(self, world: WorldArrays, ir_model: str = "khepera") -> None:
+        super().__init__(world, ir_model)
+        c = self.caster
+        self._grid = np.array([c._x0, c._y0, c._inv_pitch, c._nx, c._ny], float)
+        self._seg_lists = _lists(c.seg_table)
+        self._circ_lists = _lists(c.circ_table)
+        self._seg = np.ascontiguousarray(np.stack(c._seg, axis=1)).reshape(-1, 5)
+        self._circ = np.ascontiguousarray(np.stack(c._circ, axis=1)).reshape(-1, 3)
+        self._ray_rows = np.stack(self._ray, axis=1)
+        self._sensor_rows = np.concatenate(self._sensor, axis=1)
+        self._lamp_rows = np.stack([self._lamp_x, self._lamp_y, self._reach,
+                                    self._drop_per_mm, self._lit_reach], axis=1)
+
+    def ir_raw(self, poses: np.ndarray) -> np.ndarray | None:
+        """Noise-free IR readings [N, 8] (float, 0..1023); None when every ray misses."""
+        nearest = np.empty((poses.shape[0], N_SENSORS))
+        sensed = kernels.ir_nearest(np.ascontiguousarray(poses, float), self._grid,
+                                    *self._seg_lists, *self._circ_lists, self._seg,
+                                    self._circ, self._ray_rows, RAYS_PER_SENSOR, nearest)
+        return self.response(nearest) if sensed else None
+
+    def light_raw(self, poses: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        """Noise-free ambient light [N, 8] and the distance [N] to the nearest lamp (see
+        :meth:`NumpySensing.light_raw`)."""
+        n = poses.shape[0]
+        light, nearest = np.empty((n, N_SENSORS)), np.empty(n)
+        if not len(self._lamp_x):
+            return None, np.full(n, np.inf)
+        lit = kernels.light_law(np.ascontiguousarray(poses, float), self._lamp_rows,
+                                self._sensor_rows, LIGHT_START, LIGHT_FLOOR, light, nearest)
+        return (light if lit else None), nearest
+
+
+def _lists(table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A boolean table [cells, shapes] as compressed rows: (pointers [cells + 1], shapes)."""
+    ptr = np.zeros(table.shape[0] + 1, np.intp)
+    np.cumsum(table.sum(axis=1), out=ptr[1:])
+    return ptr, np.nonzero(table)[1].astype(np.intp)
 
 
 def _nearest_per_sensor(dist: np.ndarray) -> np.ndarray:

@@ -1,0 +1,114 @@
+"""Compiled sensing: the IR narrow phase and the light law of :mod:`.sensing`, one loop.
+
+The numpy engine (``Sensing`` with ``compiled=False``) builds every ray of every robot as
+arrays and solves all ray-shape pairs in a few dozen array calls; for one robot those calls
+cost far more than the arithmetic. These kernels loop over robots, rays and candidate
+shapes instead and do the same IEEE operations in the same order (rotations in real
+arithmetic, every product rounded, as the numpy engine does them; minima are exact in any
+order), so the readings are bit-identical (``tests/test_khepera_kernels.py``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cambrain.core.jit import kernel
+
+
+@kernel
+def ir_nearest(poses: np.ndarray, grid: np.ndarray,
+               seg_ptr: np.ndarray, seg_idx: np.ndarray, circ_ptr: np.ndarray,
+               circ_idx: np.ndarray, seg: np.ndarray, circ: np.ndarray, rays: np.ndarray,
+               per_sensor: int, out: np.ndarray) -> int:
+    """Nearest hit ``out [N, S]`` of each sensor's rays (inf if none) for robots at
+    ``poses [N, 3]``; returns how many robots had a candidate shape at all.
+
+    ``grid`` is (x0, y0, 1 / pitch, nx, ny) of the broad-phase grid, whose cell c lists the
+    segments ``seg_idx[seg_ptr[c]:seg_ptr[c + 1]]`` and likewise circles. ``seg`` rows are
+    (ex, ey, a_n, a_e, length), ``circ`` rows (cx, cy, r^2), ``rays`` rows the robot-frame
+    (origin x, origin y, direction x, direction y)."""
+    x0, y0, inv_pitch = grid[0], grid[1], grid[2]
+    nx, ny = int(grid[3]), int(grid[4])
+    n_rays = rays.shape[0]
+    sensed = 0
+    for r in range(poses.shape[0]):
+        x, y, h = poses[r, 0], poses[r, 1], poses[r, 2]
+        ix = min(max(int((x - x0) * inv_pitch), 0), nx - 1)
+        iy = min(max(int((y - y0) * inv_pitch), 0), ny - 1)
+        c = ix * ny + iy
+        s0, s1, c0, c1 = seg_ptr[c], seg_ptr[c + 1], circ_ptr[c], circ_ptr[c + 1]
+        for s in range(out.shape[1]):
+            out[r, s] = np.inf
+        if s0 == s1 and c0 == c1:
+            continue
+        sensed += 1
+        rc, rs = math.cos(h), math.sin(h)
+        for k in range(n_rays):
+            orx, ory, drx, dry = rays[k, 0], rays[k, 1], rays[k, 2], rays[k, 3]
+            ox = x + (rc * orx - rs * ory)
+            oy = y + (rc * ory + rs * orx)
+            dx = rc * drx - rs * dry
+            dy = rc * dry + rs * drx
+            best = np.inf
+            for e in range(s0, s1):
+                j = seg_idx[e]
+                ex, ey, a_n, a_e, length = seg[j, 0], seg[j, 1], seg[j, 2], seg[j, 3], seg[j, 4]
+                t = (a_n - (oy * ex - ox * ey)) / (dy * ex - dx * ey)
+                u = ox * ex + oy * ey - a_e + t * (dx * ex + dy * ey)
+                if t >= 0.0 and u >= 0.0 and u <= length and t < best:
+                    best = t
+            for e in range(c0, c1):
+                j = circ_idx[e]
+                wx, wy = ox - circ[j, 0], oy - circ[j, 1]
+                b = wx * dx + wy * dy
+                cc = wx * wx + wy * wy - circ[j, 2]
+                t = -b - np.sqrt(b * b - cc)  # NaN when the ray misses: fails t >= 0
+                if t >= 0.0 and cc > 0.0 and t < best:
+                    best = t
+            s = k // per_sensor
+            if best < out[r, s]:
+                out[r, s] = best
+    return sensed
+
+
+@kernel
+def light_law(poses: np.ndarray, lamps: np.ndarray, sensors: np.ndarray,
+              light_start: float, light_floor: float, out: np.ndarray,
+              nearest: np.ndarray) -> bool:
+    """Khepera Simulator 2.0's ambient light ``out [N, S]`` (before noise) and the
+    distance ``nearest [N]`` from each centre to its nearest lamp; returns whether any lamp
+    is within ``lit reach`` of any robot (if not, ``out`` is not filled: all read
+    ``light_start``). ``lamps`` rows: (x, y, reach, drop per mm, lit reach); ``sensors``
+    rows: (x, y, cos(-axis), sin(-axis)) in the robot frame. Lamps add up in order."""
+    n_lamps = lamps.shape[0]
+    lit = False
+    for r in range(poses.shape[0]):
+        x, y = poses[r, 0], poses[r, 1]
+        best = np.inf
+        for m in range(n_lamps):
+            d = math.hypot(lamps[m, 0] - x, lamps[m, 1] - y)
+            if d < best:
+                best = d
+            if d < lamps[m, 4]:
+                lit = True
+        nearest[r] = best
+    if not lit:
+        return False
+    for r in range(poses.shape[0]):
+        x, y, h = poses[r, 0], poses[r, 1], poses[r, 2]
+        rc, rs = math.cos(-h), math.sin(-h)
+        for s in range(sensors.shape[0]):
+            total = 0.0
+            for m in range(n_lamps):
+                relx, rely = lamps[m, 0] - x, lamps[m, 1] - y
+                vx = (relx * rc - rely * rs) - sensors[s, 0]
+                vy = (relx * rs + rely * rc) - sensors[s, 1]
+                d = math.hypot(vx, vy) + 1e-12
+                cos_a = (vx * sensors[s, 2] - vy * sensors[s, 3]) / d
+                lobe = math.sqrt(0.5 + 0.5 * cos_a) * max(2.0 * cos_a - 1.0, 0.0)
+                drop = lobe * max(lamps[m, 2] - d, 0.0) * lamps[m, 3]
+                total = drop if m == 0 else total + drop
+            out[r, s] = max(light_start - total, light_floor)
+    return True

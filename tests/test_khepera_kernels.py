@@ -1,0 +1,47 @@
+"""The compiled sensing kernels give the numpy engine's readings, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cambrain.core.arena import Arena, Box, Circle, Lamp
+from cambrain.plugins.khepera.sensing import NumpySensing, Sensing
+from cambrain.plugins.khepera.world import WorldArrays
+
+coord = st.floats(0.0, 1000.0)
+boxes = st.lists(st.builds(Box, coord, coord, st.floats(5.0, 200.0), st.floats(5.0, 200.0)),
+                 max_size=12)
+discs = st.lists(st.builds(Circle, coord, coord, st.floats(2.0, 80.0)), max_size=12)
+lamps = st.lists(st.builds(Lamp, coord, coord, st.floats(10.0, 900.0)), max_size=4)
+
+
+def same(a, b) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None
+                                         and np.array_equal(a, b))
+
+
+@settings(max_examples=80, deadline=None)
+@given(boxes=boxes, discs=discs, lamps=lamps, n=st.sampled_from([1, 2, 4, 5, 30]),
+       seed=st.integers(0, 2**31), ir_model=st.sampled_from(["khepera", "enki"]))
+def test_compiled_sensing_equals_numpy_sensing(boxes, discs, lamps, n, seed, ir_model):
+    """Random arenas, robots anywhere (also inside shapes and off the arena, where rays
+    start behind surfaces), every heading: the same IR and light readings."""
+    world = WorldArrays.from_arena(Arena(1000.0, 1000.0, tuple(boxes + discs), tuple(lamps)))
+    compiled, reference = Sensing(world, ir_model), NumpySensing(world, ir_model)
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        poses = np.column_stack([rng.uniform(-50, 1050, (n, 2)), rng.uniform(-10, 10, n)])
+        assert same(compiled.ir_raw(poses), reference.ir_raw(poses))
+        (light, d), (light_ref, d_ref) = compiled.light_raw(poses), reference.light_raw(poses)
+        assert same(light, light_ref) and np.array_equal(d, d_ref)
+
+
+def test_compiled_sensing_sees_what_a_wall_ahead_should_give():
+    """Not only equal to the reference: a robot facing the east wall reads the table."""
+    world = WorldArrays.from_arena(Arena(1000.0, 1000.0, (), (Lamp(500.0, 500.0, 300.0),)))
+    ir = Sensing(world).ir_raw(np.array([[1000.0 - 24.5 - 30.0, 500.0, 0.0]]))
+    assert ir[0, 2] == ir[0, 3] == 770.0 and ir[0, [0, 5, 6, 7]].max() == 0.0
+    light, d = Sensing(world).light_raw(np.array([[400.0, 500.0, 0.0], [100.0, 100.0, 0.0]]))
+    assert d[0] == 100.0 and light[0, 2] < 500.0 and (light[1] == 500.0).all()
