@@ -35,11 +35,15 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 import attrs
 import numpy as np
 
+from .compiled import CompiledTopology
 from .links import StateLinks, Topology, normalise_lists
 from .params import MasmParameters
 
 _CACHE_LIMIT = 256  # truth vectors whose reduced links are kept
 _SMALL = 16  # mappings up to this size are encoded by a plain loop
+#: Networks up to this size cycle by the compiled kernels by default (their cost does not
+#: depend on whether the situation changed); see docs/performance.md, MASM.
+COMPILED_MAX_MODULES = 1_000_000
 
 
 class ActivationView(Mapping[str, float]):
@@ -84,20 +88,31 @@ class Cycle:
 @attrs.frozen(eq=False, slots=True)
 class Inputs:
     """A situation encoded for the network: its links and the external input per module
-    (inS + inG - outR).  Encode once per control step, then cycle as often as needed."""
+    (inS + inG - outR).  Encode once per control step, then cycle as often as needed.
+    A compiled network keeps the truth vector and the executable modules instead of the
+    reduced links (``links`` is None), which its cycle derives as it goes."""
 
-    links: StateLinks
+    links: StateLinks | None
     external: np.ndarray
+    truth: np.ndarray | None = None
+    executable: np.ndarray | None = None
 
 
 class MaesNetwork:
     """Competence modules linked by their precondition, add and delete lists."""
 
     def __init__(self, topology: Topology, params: MasmParameters,
-                 seed: int | np.random.Generator | None = 0) -> None:
+                 seed: int | np.random.Generator | None = 0, *,
+                 compiled: bool | None = None) -> None:
+        """``compiled``: cycle with the compiled kernels (None: for networks of up to
+        :data:`COMPILED_MAX_MODULES` modules) or with numpy and a cache of reduced links
+        per truth vector; both give the same activations, bit for bit."""
         self.topology = topology
         self.params = params
         self._seed = seed
+        if compiled is None:
+            compiled = topology.n <= COMPILED_MAX_MODULES
+        self._compiled = CompiledTopology(topology, params) if compiled else None
         self._cache: dict[bytes, StateLinks] = {}
         self._key_cache: dict[str, tuple[tuple[object, ...], np.ndarray]] = {}
         self.reset()
@@ -107,7 +122,7 @@ class MaesNetwork:
                    pi: float = 4.5, theta: float = 3.0, phi: float = 1.2, gamma: float = 0.8,
                    delta: float = 1.0, decay: float = 0.9,
                    seed: int | np.random.Generator | None = 0,
-                   names: Iterable[str] = ()) -> MaesNetwork:
+                   names: Iterable[str] = (), compiled: bool | None = None) -> MaesNetwork:
         """Build from ``{module: (preconditions, add_list, delete_list)}``.
 
         ``names``: further known propositions / goals that appear in no list.  ``seed``
@@ -115,7 +130,7 @@ class MaesNetwork:
         """
         params = MasmParameters(pi=pi, theta=theta, phi=phi, gamma=gamma, delta=delta,
                                 decay=decay)
-        return cls(Topology(normalise_lists(lists), names), params, seed)
+        return cls(Topology(normalise_lists(lists), names), params, seed, compiled=compiled)
 
     # -- state -------------------------------------------------------------------------
 
@@ -225,6 +240,12 @@ class MaesNetwork:
     def encode_arrays(self, truth: np.ndarray, goals: np.ndarray | None = None,
                       protected: np.ndarray | None = None) -> Inputs:
         """The fast path: vectors over :attr:`names` (truth bool; strengths >= 0)."""
+        if self._compiled is not None:
+            truth = np.array(truth, dtype=bool)  # a copy: the caller may change theirs
+            goals = None if goals is None else np.asarray(goals, np.float64)
+            protected = None if protected is None else np.asarray(protected, np.float64)
+            executable, external = self._compiled.encode(truth, goals, protected)
+            return Inputs(None, external, truth, executable)
         key = truth.tobytes()
         links = self._cache.get(key)
         if links is None:
@@ -250,6 +271,8 @@ class MaesNetwork:
 
     def cycle_encoded(self, inputs: Inputs) -> Cycle:
         """One cycle on pre-encoded inputs (see :meth:`encode`)."""
+        if inputs.links is None:
+            return self._cycle_compiled(inputs)
         links = inputs.links
         prev = self._a
         a = prev + inputs.external
@@ -284,6 +307,27 @@ class MaesNetwork:
         self._a = a
         self._threshold = float(self.params.theta)
         return Cycle(self.topology.modules[win], win, seen, threshold, links.executable)
+
+    def _cycle_compiled(self, inputs: Inputs) -> Cycle:
+        """:meth:`cycle_encoded` by the compiled kernel (the same steps and sums)."""
+        compiled = self._compiled
+        if compiled is None:
+            raise ValueError("these inputs were encoded by a compiled network")
+        threshold = self._threshold
+        a, win, best, ties = compiled.cycle(self._a, inputs.external, inputs.truth,
+                                            inputs.executable, threshold)
+        seen = ActivationView(self.topology.modules, self.topology.module_index, a.copy())
+        if win < 0:
+            self._threshold = threshold * self.params.decay
+            self._a = a
+            return Cycle(None, -1, seen, threshold, inputs.executable)
+        if ties > 1:
+            winners = compiled.winners(best)
+            win = int(winners[self._rng.integers(winners.size)])
+        a[win] = 0.0
+        self._a = a
+        self._threshold = float(self.params.theta)
+        return Cycle(self.topology.modules[win], win, seen, threshold, inputs.executable)
 
     def run(self, inputs: Inputs, max_cycles: int) -> tuple[Cycle, int]:
         """Cycle until a module is selected or ``max_cycles`` ran: (last cycle, cycles)."""
