@@ -1,129 +1,160 @@
-"""Khepera backend throughput: robot-steps/s, vectorised sensing vs a naive reference.
+"""Khepera simulator throughput beside its peers, interleaved in one process.
 
-The naive reference is the same simulator with the IR ray casting replaced by one pymunk
-``space.segment_query_first`` call per ray (24 per robot per step); physics, light and
-noise are shared, so the ratio isolates the sensing strategy. Both run side by side in the
-same process, in the arena of arenas/simple.toml, with random wheel commands held for 10
-steps (so robots also meet walls). Run: ``python benchmarks/bench_khepera.py [--json]``.
-Anchors: naive reference about 3,800 steps/s for one robot; a JAX-compiled batched maze
-simulator about 140,000 robot-steps/s for 100 robots.
+One robot in the arena of arenas/simple.toml (8 IR sensors x 3 rays, 8 light sensors,
+noise as in the scenario, 8 physics substeps, random wheel commands held for 10 steps):
+
+* ``KheperaBackend`` (full Percept, battery, regions: what a run steps);
+* ``KheperaBatch`` n=1 with the compiled sensing and with the numpy sensing engine (the
+  kernels' reference; the difference is what the kernels bought);
+* a plain Python loop over pymunk with the same rays, light law and substeps
+  (:mod:`benchmarks.peers`).
+
+Batches of 10, 100 and 1000 robots (robot-steps per second), compiled against numpy
+sensing; kheperax (JAX) cannot run here and is quoted. ``python benchmarks/bench_khepera.py``
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import time
 from pathlib import Path
 
 import numpy as np
-import pymunk
 
+from benchmarks.harness import interleave, machine, num, ratio, ratios, span, table
+from benchmarks.peers import PlainPymunkRobot
 from cambrain.core import MotorCommand, load_scenario
 from cambrain.plugins.khepera import KheperaBackend, KheperaBatch, random_free_poses
-from cambrain.plugins.khepera.physics import ROBOT_CATEGORY
-from cambrain.plugins.khepera.sensing import Sensing
+from cambrain.plugins.khepera.sensing import NumpySensing
 
 ROOT = Path(__file__).resolve().parents[1]
-ANCHOR_NAIVE_1 = 3_800.0
-ANCHOR_JAX_100 = 140_000.0
+SCENARIO = ROOT / "arenas" / "simple.toml"
+#: issue 11, measured by an earlier session on a machine of this kind (JAX on CPU);
+#: kheperax is not installed here. Robot-steps per CPU-second at 100 and 1000 robots.
+KHEPERAX_CPU = {100: 1.5e5, 1000: 1.9e5}
+KHEPERAX_SOURCE = ("kheperax 0.2.0 (JAX, CPU), as measured for issue 11 on a 2-core "
+                   "machine of this kind; not installed here")
 
 
-class NaiveSensing(Sensing):
-    """IR rays cast one by one with pymunk's segment query (the reference)."""
-
-    def __init__(self, batch: KheperaBatch) -> None:
-        super().__init__(batch.world, batch.ir_model)
-        self.batch = batch
-        self.filter = pymunk.ShapeFilter(mask=pymunk.ShapeFilter.ALL_MASKS() ^ ROBOT_CATEGORY)
-
-    def ray_distances(self, poses: np.ndarray) -> np.ndarray:
-        space = self.batch.physics.space
-        rng = self.ir_range
-        out = np.full((poses.shape[0], len(self._ray_dir)), np.inf)
-        for i, (x, y, heading) in enumerate(poses.tolist()):
-            rot = complex(np.cos(heading), np.sin(heading))
-            for k, (o, d) in enumerate(zip(self._ray_origin, self._ray_dir, strict=True)):
-                start = complex(x, y) + rot * o
-                end = start + rot * d * rng
-                hit = space.segment_query_first((start.real, start.imag),
-                                                (end.real, end.imag), 0.0, self.filter)
-                if hit is not None:
-                    out[i, k] = hit.alpha * rng
-        return out
+def scenario():
+    return load_scenario(SCENARIO)
 
 
-def make_batch(n: int, naive: bool, seed: int = 0) -> KheperaBatch:
-    sc = load_scenario(ROOT / "arenas" / "simple.toml")
-    batch = KheperaBatch(sc.arena, n, dt=sc.dt, noise=sc.backend.params.get("noise"), seed=seed)
-    if naive:
-        batch.sensing = NaiveSensing(batch)
-    batch.reset(random_free_poses(sc.arena, n, np.random.default_rng(seed)))
-    return batch
-
-
-def rate_batch(n: int, naive: bool, seconds: float) -> float:
-    batch = make_batch(n, naive)
+def batch_work(n: int, numpy_sensing: bool = False, arena=None, seed: int = 0):
+    """A stepping closure for a batch of ``n`` robots: 10 steps per call."""
+    sc = scenario()
+    arena = arena or sc.arena
+    batch = KheperaBatch(arena, n, dt=sc.dt, noise=sc.backend.params.get("noise"), seed=seed)
+    if numpy_sensing:
+        batch.sensing = NumpySensing(batch.world, batch.ir_model)
     rng = np.random.default_rng(1)
-    cmds = rng.uniform(-80, 80, (64, n, 2))
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    batch.reset(random_free_poses(arena, n, np.random.default_rng(seed)))
+    commands = rng.uniform(-80, 80, (64, n, 2))
+    state = {"k": 0}
+
+    def work() -> float:
+        cmd = commands[state["k"] % 64]
+        state["k"] += 1
         for _ in range(10):
-            batch.step(cmds[(steps // 10) % 64])
-            steps += 1
-    return steps * n / (time.perf_counter() - start)
+            batch.step(cmd)
+        return 10.0 * n
+
+    return work
 
 
-def rate_backend(seconds: float) -> float:
-    """The full single-robot Backend (percept, battery, regions), as the run loop uses it."""
-    sc = load_scenario(ROOT / "arenas" / "simple.toml")
-    b = KheperaBackend(sc.arena, sc.robot, sc.dt, **sc.backend.params)
-    b.reset(0)
+def backend_work():
+    sc = scenario()
+    backend = KheperaBackend(sc.arena, sc.robot, sc.dt, **sc.backend.params)
+    backend.reset(0)
     rng = np.random.default_rng(1)
-    cmds = [MotorCommand(*rng.uniform(-80, 80, 2)) for _ in range(64)]
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    commands = [MotorCommand(*rng.uniform(-80, 80, 2)) for _ in range(64)]
+    state = {"k": 0}
+
+    def work() -> float:
+        cmd = commands[state["k"] % 64]
+        state["k"] += 1
         for _ in range(10):
-            b.step(cmds[(steps // 10) % 64])
-            steps += 1
-    return steps / (time.perf_counter() - start)
+            backend.step(cmd)
+        return 10.0
+
+    return work
+
+
+def plain_work():
+    sc = scenario()
+    start = random_free_poses(sc.arena, 1, np.random.default_rng(0))[0]
+    robot = PlainPymunkRobot(sc.arena, tuple(start), dt=sc.dt, substeps=8)
+    rng = np.random.default_rng(1)
+    commands = rng.uniform(-80, 80, (64, 2)).tolist()
+    state = {"k": 0}
+
+    def work() -> float:
+        left, right = commands[state["k"] % 64]
+        state["k"] += 1
+        for _ in range(10):
+            robot.step(left, right)
+        return 10.0
+
+    return work
+
+
+def one_robot(rounds: int, budget: float) -> str:
+    res = interleave({"plain": plain_work(), "backend": backend_work(),
+                      "batch": batch_work(1), "batch_numpy": batch_work(1, True)},
+                     rounds, budget)
+    plain = res["plain"]
+    rows = []
+    for key, label in [("backend", "`KheperaBackend` (what a run steps)"),
+                       ("batch", "`KheperaBatch` n=1, compiled sensing"),
+                       ("batch_numpy", "`KheperaBatch` n=1, numpy sensing (reference)"),
+                       ("plain", "plain pymunk loop (peer)")]:
+        r = res[key]
+        rows.append([label, span(r.cpu_rates, num), span(r.wall_rates, num),
+                     span(ratios(r, plain), ratio)])
+    return table(["one robot, simple.toml", "steps per CPU-s", "steps per wall-s",
+                  "x plain pymunk loop (per round)"], rows)
+
+
+def crowded_arena(boxes: int, seed: int = 0):
+    """simple.toml's room with ``boxes`` random 40 x 40 mm boxes (obstacle scaling)."""
+    from cambrain.core.arena import Arena, Box
+
+    sc = scenario()
+    rng = np.random.default_rng(seed)
+    a = sc.arena
+    obstacles = tuple(Box(float(x), float(y), 40.0, 40.0)
+                      for x, y in rng.uniform(60.0, [a.width - 100.0, a.height - 100.0],
+                                              (boxes, 2)))
+    return Arena(a.width, a.height, obstacles, a.lamps)
+
+
+def batches(sizes: list[int], rounds: int, budget: float) -> str:
+    rows = []
+    for n in sizes:
+        res = interleave({"compiled": batch_work(n), "numpy": batch_work(n, True)},
+                         rounds, budget)
+        c, r = res["compiled"], res["numpy"]
+        anchor = KHEPERAX_CPU.get(n)
+        rows.append([f"{n} robots", span(c.cpu_rates, num), span(c.wall_rates, num),
+                     span(r.cpu_rates, num), span(ratios(c, r), ratio),
+                     "" if anchor is None else f"{num(anchor)} ({c.cpu / anchor:.2f}x)"])
+    return table(["batch, simple.toml arena", "compiled robot-steps per CPU-s",
+                  "per wall-s", "numpy sensing per CPU-s", "x numpy (per round)",
+                  "kheperax per CPU-s (quoted)"], rows)
+
+
+def report(quick: bool = False) -> str:
+    rounds, budget = (3, 0.15) if quick else (7, 0.4)
+    parts = [f"Measured by `python benchmarks/bench_khepera.py`: {machine()}.", "",
+             one_robot(rounds, budget), "",
+             batches([10, 100] if quick else [10, 100, 1000], rounds, budget), "",
+             f"kheperax: {KHEPERAX_SOURCE}."]
+    return "\n".join(parts)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    ap.add_argument("--seconds", type=float, default=2.0, help="time per measurement")
-    ap.add_argument("--repeats", type=int, default=3, help="best of this many")
-    args = ap.parse_args()
-
-    def best(f, *a):
-        return max(f(*a, args.seconds) for _ in range(args.repeats))
-
-    r = {
-        "backend_1": best(rate_backend),
-        "vectorised_1": best(rate_batch, 1, False),
-        "naive_1": best(rate_batch, 1, True),
-        "vectorised_100": best(rate_batch, 100, False),
-        "naive_100": best(rate_batch, 100, True),
-    }
-    r["speedup_1"] = r["vectorised_1"] / r["naive_1"]
-    r["speedup_100"] = r["vectorised_100"] / r["naive_100"]
-    r["vs_anchor_naive_1"] = r["backend_1"] / ANCHOR_NAIVE_1
-    r["vs_anchor_jax_100"] = r["vectorised_100"] / ANCHOR_JAX_100
-    if args.json:
-        print(json.dumps(r, indent=2))
-        return
-    print(f"{'case':<34}{'robot-steps/s':>15}")
-    rows = [("KheperaBackend, 1 robot (full)", "backend_1"),
-            ("KheperaBatch n=1, vectorised", "vectorised_1"),
-            ("KheperaBatch n=1, naive reference", "naive_1"),
-            ("KheperaBatch n=100, vectorised", "vectorised_100"),
-            ("KheperaBatch n=100, naive reference", "naive_100")]
-    for label, key in rows:
-        print(f"{label:<34}{r[key]:>15,.0f}")
-    print(f"speed-up over naive: 1 robot x{r['speedup_1']:.2f}, 100 robots x{r['speedup_100']:.2f}")
-    print(f"vs anchors: backend / naive 3,800 = x{r['vs_anchor_naive_1']:.2f}; "
-          f"batch 100 / JAX 140,000 = x{r['vs_anchor_jax_100']:.2f}")
+    ap.add_argument("--quick", action="store_true", help="fewer, shorter rounds")
+    print(report(ap.parse_args().quick))
 
 
 if __name__ == "__main__":

@@ -54,6 +54,33 @@ def _raw_step(space: pymunk.Space) -> Callable[[float], None]:
     return lambda dt: cp_step(handle, dt)
 
 
+class _OneRobot:
+    """Chipmunk's body accessors for the single-robot path, without pymunk's property
+    wrappers (type checks and a Vec2d per read: a third of the path's cost); the same
+    doubles. Falls back to the properties if a pymunk version lacks these internals."""
+
+    def __init__(self, body: pymunk.Body, control: pymunk.Body) -> None:
+        try:
+            from pymunk._chipmunk import lib
+
+            self._body, self._control = body._body, control._body
+        except (ImportError, AttributeError):  # pragma: no cover - other pymunk versions
+            self.pose = lambda: (*body.position, body.angle)
+            self.drive = lambda vx, vy, w: (setattr(control, "velocity", (vx, vy)),
+                                            setattr(control, "angular_velocity", w))
+            return
+        self._position, self._angle = lib.cpBodyGetPosition, lib.cpBodyGetAngle
+        self._velocity, self._spin = lib.cpBodySetVelocity, lib.cpBodySetAngularVelocity
+
+    def pose(self) -> tuple[float, float, float]:
+        p = self._position(self._body)
+        return p.x, p.y, self._angle(self._body)
+
+    def drive(self, vx: float, vy: float, w: float) -> None:
+        self._velocity(self._control, (vx, vy))
+        self._spin(self._control, w)
+
+
 class DriveWorld:
     """The pymunk space: static arena plus N robots. Rebuilt from scratch on every reset,
     so that a reset leaves no trace of the previous episode (determinism)."""
@@ -101,6 +128,7 @@ class DriveWorld:
         self.space = space
         space.step(0.0)  # once through pymunk for its mass checks (chipmunk: a no-op)
         self._step = _raw_step(space)
+        self._one = _OneRobot(self.robots[0], self.controls[0]) if self.n == 1 else None
         self._read_buf = pb.Buffer()
         self._layout = pb.get_body_layout(_READ)
         n_bodies = self._check_order()
@@ -161,10 +189,8 @@ class DriveWorld:
     # -- stepping -----------------------------------------------------------------------
     def _read(self) -> None:
         """Refresh ``poses`` [N, 3] (a fresh array) from the space."""
-        if self.n == 1:
-            body = self.robots[0]
-            p = body.position
-            self.poses = np.array([[p.x, p.y, body.angle]])
+        if self._one is not None:
+            self.poses = np.array([self._one.pose()])
             return
         self._read_buf.clear()
         pb.get_space_bodies(self.space, _READ, self._read_buf)
@@ -186,9 +212,7 @@ class DriveWorld:
             half = w * (0.5 * self.dt)
             chord = v * (math.sin(half) / half) if half != 0.0 else v
             mid = self.poses[0, 2].item() + half
-            control = self.controls[0]
-            control.velocity = (chord * math.cos(mid), chord * math.sin(mid))
-            control.angular_velocity = w
+            self._one.drive(chord * math.cos(mid), chord * math.sin(mid), w)
             return
         v = 0.5 * (wheels[:, 0] + wheels[:, 1])
         w = (wheels[:, 1] - wheels[:, 0]) * (1.0 / self.wheel_base)
