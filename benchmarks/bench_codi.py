@@ -1,158 +1,131 @@
-"""CoDi cell updates per second: vectorised vs a plain per-cell Python reference.
+"""CoDi signalling: cell updates per CPU-second, engines interleaved in one process.
 
-Growth and signalling are timed separately, for a population of 1 and of 100, in 2-D and 3-D,
-and set against the CAM-8 (about 2e8 cell updates/s) and the CAM-Brain Machine (about
-1.3e11). One cell update = one cell of one module advanced by one CA step. Signalling is
-timed with both engines where the gather one is chosen (small populations: a behaviour
-module in a run), so the choice in ``cambrain.plugins.codi.gather.network`` can be checked.
+One cell update = one cell of one module advanced one CA step. Single modules are what a
+run steps (a behaviour: one 12 x 12 module, 16 signalling steps per control step, one call
+each); batches are what evolution steps. Engines: the compiled kernel (``CompiledNetwork``,
+picked by ``network()`` for up to 40,000 cells in all), the gather engine (its numpy
+reference), the bit-packed engine (64 modules per word, picked for larger populations).
+The CAM-8 and the CAM-Brain Machine cannot run here and are quoted (DESIGN.md).
 
-    python benchmarks/bench_codi.py            # table
-    python benchmarks/bench_codi.py --json     # machine-readable
-    python benchmarks/bench_codi.py --quick    # fewer repetitions
-    python benchmarks/bench_codi.py --crossover  # both engines, us per step, P = 1..64
+    python benchmarks/bench_codi.py [--quick]
+    python benchmarks/bench_codi.py --crossover   # us per step, compiled vs packed
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import platform
+import math
 import time
 
 import numpy as np
 
+from benchmarks.harness import interleave, machine, num, ratio, ratios, span, table
 from cambrain.plugins.codi import GatherNetwork, IOMapping, Network, grow, random_chromosomes
+from cambrain.plugins.codi.behavior import grow_module
+from cambrain.plugins.codi.compiled import CompiledNetwork
 from cambrain.plugins.codi.gather import network
-from cambrain.plugins.codi.reference import ReferenceNetwork, grow_reference
+from cambrain.plugins.codi.module_file import load_shipped
 
-CAM8 = 2e8
-CBM = 1.3e11
-CASES = [((12, 12), 1), ((32, 32), 1), ((32, 32), 100), ((12, 12, 12), 1), ((12, 12, 12), 100)]
+CAM8, CBM = 2e8, 1.3e11
+ANCHORS = ("CAM-8 about 2e8 cell updates/s (MIT, 1990s hardware), CAM-Brain Machine about "
+           "1.3e11 (FPGA, 1999), as DESIGN.md quotes them; neither can run here")
 DENSITY = 0.05
 
 
-def best_of(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+def random_grown(space: tuple[int, ...], population: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    return grow(random_chromosomes(rng, population, space, DENSITY), IOMapping.default(space))
 
 
-def bench_case(space: tuple[int, ...], population: int, steps: int, repeat: int,
-               ref_modules: int, ref_steps: int) -> list[dict]:
-    rng = np.random.default_rng(0)
-    io = IOMapping.default(space)
-    chrom = random_chromosomes(rng, population, space, DENSITY)
-    cells = int(np.prod(space))
-    grown = grow(chrom, io)
-    g_steps = int(grown.steps.max()) + 1  # the last step confirms the fixed point
-    t_grow = best_of(lambda: grow(chrom, io), repeat)
-    spikes = rng.random((steps, population, len(io.inputs))) < 0.3
-    label = f"{'x'.join(map(str, space))} P={population}"
-    rows = [
-        {"case": label, "phase": "growth", "impl": "vectorised",
-         "cell_updates_per_s": population * cells * g_steps / t_grow, "seconds": t_grow},
-    ]
-    engines = [("bit-packed", Network)]
-    if isinstance(network(grown), GatherNetwork):  # time gather where it would be chosen
-        engines.append(("gather", GatherNetwork))
-    for impl, engine in engines:
-        net = engine(grown)
+def signal_work(engine, grown, steps: int, seed: int = 1, threshold: int = 2):
+    """``steps`` signalling steps per call (one call per control step in a run)."""
+    net = engine(grown, threshold)
+    rng = np.random.default_rng(seed)
+    spikes = [rng.random((steps, grown.population, net.n_inputs)) < 0.3 for _ in range(8)]
+    cells = grown.population * math.prod(grown.space)
+    state = {"k": 0}
 
-        def signal(net=net) -> None:
-            net.reset()
-            net.step(steps, spikes)
+    def work() -> float:
+        net.step(steps, spikes[state["k"] % 8])
+        state["k"] += 1
+        return float(steps * cells)
 
-        t_sig = best_of(signal, repeat)
-        rows.append({"case": label, "phase": "signalling", "impl": impl,
-                     "cell_updates_per_s": population * cells * steps / t_sig,
-                     "seconds": t_sig})
-    # the per-cell reference: same rules, a few modules (its rate does not depend on P)
-    m = min(ref_modules, population)
-    t = time.perf_counter()
-    refs = [grow_reference(chrom.seed[i], chrom.mask[i], chrom.inhibitory[i], io)
-            for i in range(m)]
-    t_rgrow = time.perf_counter() - t
-    r_steps = sum(int(grown.steps[i]) + 1 for i in range(m))
-    t = time.perf_counter()
-    for i, ref in enumerate(refs):
-        rnet = ReferenceNetwork(ref, io)
-        for k in range(ref_steps):
-            rnet.step(list(spikes[k, i]))
-    t_rsig = time.perf_counter() - t
-    rows += [
-        {"case": label, "phase": "growth", "impl": "reference",
-         "cell_updates_per_s": cells * r_steps / t_rgrow, "seconds": t_rgrow},
-        {"case": label, "phase": "signalling", "impl": "reference",
-         "cell_updates_per_s": m * cells * ref_steps / t_rsig, "seconds": t_rsig},
-    ]
-    return rows
+    return work
 
 
-def crossover(repeat: int = 5) -> None:
-    """Microseconds per signalling step of both engines, and which one ``network`` picks."""
-    pops = (1, 2, 4, 8, 11, 12, 16, 64)
-    print(f"{'space':<10}{'engine':<12}" + "".join(f"{'P=' + str(p):>9}" for p in pops))
+def single(rounds: int, budget: float) -> str:
+    shipped = load_shipped("avoid_obstacle")
+    cases = [("shipped `avoid_obstacle`, 12x12", grow_module(shipped), shipped.threshold),
+             ("random 12x12", random_grown((12, 12), 1), 2),
+             ("random 12x12x12", random_grown((12, 12, 12), 1), 2)]
+    rows = []
+    for label, grown, threshold in cases:
+        for steps in (16, 200):
+            res = interleave({
+                "compiled": signal_work(CompiledNetwork, grown, steps, threshold=threshold),
+                "gather": signal_work(GatherNetwork, grown, steps, threshold=threshold),
+                "packed": signal_work(Network, grown, steps, threshold=threshold)},
+                rounds, budget)
+            c = res["compiled"]
+            rows.append([f"{label}, {steps} steps a call", span(c.cpu_rates, num),
+                         span(c.wall_rates, num), num(res["gather"].cpu),
+                         num(res["packed"].cpu), span(ratios(c, res["gather"]), ratio),
+                         f"{c.cpu / CAM8:.2f}"])
+    return table(["one module", "compiled, per CPU-s", "compiled, per wall-s",
+                  "gather (reference), per CPU-s", "bit-packed, per CPU-s",
+                  "compiled x gather (per round)", "x CAM-8"], rows)
+
+
+def batch(rounds: int, budget: float, population: int) -> str:
+    rows = []
+    for space in [(32, 32), (12, 12, 12)]:
+        grown = random_grown(space, population)
+        picked = type(network(grown)).__name__
+        res = interleave({"packed": signal_work(Network, grown, 50),
+                          "compiled": signal_work(CompiledNetwork, grown, 50)},
+                         rounds, budget)
+        p, c = res["packed"], res["compiled"]
+        rows.append([f"{population} x {'x'.join(map(str, space))} ({picked} picked)",
+                     span(p.cpu_rates, num), span(p.wall_rates, num), span(c.cpu_rates, num),
+                     span(ratios(p, c), ratio), f"{max(p.cpu, c.cpu) / CAM8:.2f}",
+                     f"{max(p.cpu, c.cpu) / CBM:.1e}"])
+    return table(["batch", "bit-packed, per CPU-s", "per wall-s", "compiled, per CPU-s",
+                  "packed x compiled (per round)", "best x CAM-8", "best x CBM"], rows)
+
+
+def crossover() -> None:
+    """Microseconds per signalling step of both engines, to place COMPILED_MAX_CELLS."""
     for space in [(12, 12), (32, 32), (12, 12, 12)]:
-        rng = np.random.default_rng(0)
-        io = IOMapping.default(space)
-        times: dict[str, list[str]] = {"bit-packed": [], "gather": [], "picked": []}
-        for population in pops:
-            grown = grow(random_chromosomes(rng, population, space, DENSITY), io)
-            spikes = rng.random((12, population, len(io.inputs))) < 0.3
-            for impl, engine in (("bit-packed", Network), ("gather", GatherNetwork)):
-                net = engine(grown)
-                net.step(12, spikes)
-                t = best_of(lambda net=net, spikes=spikes: net.step(12, spikes), repeat)
-                times[impl].append(f"{1e6 * t / 12:9.0f}")
-            picked = "gather" if isinstance(network(grown), GatherNetwork) else "packed"
-            times["picked"].append(f"{picked:>9}")
-        for impl, row in times.items():
-            print(f"{'x'.join(map(str, space)):<10}{impl:<12}" + "".join(row))
+        for population in [1, 8, 16, 32, 64, 128, 256]:
+            grown = random_grown(space, population)
+            line = []
+            for engine in (CompiledNetwork, Network):
+                work = signal_work(engine, grown, 20)
+                work()
+                t = time.process_time()
+                for _ in range(5):
+                    work()
+                line.append((time.process_time() - t) / 100 * 1e6)
+            print(f"{space} P={population}: compiled {line[0]:.0f} us, packed {line[1]:.0f} us")
 
 
-def main(argv: list[str] | None = None) -> None:
+def report(quick: bool = False) -> str:
+    rounds, budget = (3, 0.15) if quick else (7, 0.3)
+    return "\n".join([f"Measured by `python benchmarks/bench_codi.py`: {machine()}. "
+                      "Cell updates per second.", "", single(rounds, budget), "",
+                      batch(rounds, budget, 20 if quick else 100), "",
+                      f"Anchors: {ANCHORS}."])
+
+
+def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    ap.add_argument("--quick", action="store_true", help="fewer steps and repetitions")
-    ap.add_argument("--crossover", action="store_true",
-                    help="only the two signalling engines against the population size")
-    args = ap.parse_args(argv)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--crossover", action="store_true")
+    args = ap.parse_args()
     if args.crossover:
         crossover()
-        return
-    steps, repeat = (50, 2) if args.quick else (200, 5)
-    rows = []
-    for space, population in CASES:
-        rows += bench_case(space, population, steps, repeat, ref_modules=1,
-                           ref_steps=10 if args.quick else 20)
-    speedups = {}
-    for r in rows:
-        key = (r["case"], r["phase"])
-        speedups.setdefault(key, {})[r["impl"]] = r["cell_updates_per_s"]
-    for r in rows:
-        s = speedups[(r["case"], r["phase"])]
-        r["vs_reference"] = r["cell_updates_per_s"] / s["reference"]
-        r["vs_cam8"] = r["cell_updates_per_s"] / CAM8
-        r["vs_cbm"] = r["cell_updates_per_s"] / CBM
-    meta = {"machine": platform.machine(), "python": platform.python_version(),
-            "numpy": np.__version__, "cpus": __import__("os").cpu_count(),
-            "anchors": {"CAM-8": CAM8, "CAM-Brain Machine": CBM},
-            "signalling_steps": steps, "neuron_density": DENSITY}
-    if args.json:
-        print(json.dumps({"meta": meta, "results": rows}, indent=2))
-        return
-    print(f"CoDi cell updates/s  (numpy {meta['numpy']}, {meta['cpus']} CPUs; "
-          f"CAM-8 ~{CAM8:.0e}, CAM-Brain Machine ~{CBM:.1e})")
-    head = f"{'case':<16}{'phase':<12}{'impl':<12}{'cell upd/s':>12}{'x ref':>10}" \
-           f"{'x CAM-8':>10}{'x CBM':>10}"
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        print(f"{r['case']:<16}{r['phase']:<12}{r['impl']:<12}{r['cell_updates_per_s']:>12.3g}"
-              f"{r['vs_reference']:>10.3g}{r['vs_cam8']:>10.3g}{r['vs_cbm']:>10.2g}")
+    else:
+        print(report(args.quick))
 
 
 if __name__ == "__main__":

@@ -1,22 +1,22 @@
-"""MASM cost per cycle, side by side with a loop-based reference and a py_trees selector.
+"""MASM cost per cycle beside the loop reference and a py_trees selector, interleaved.
 
-    python benchmarks/bench_masm.py [--json] [--sizes 4,16,64,256,1024] [--budget 0.3]
+    python benchmarks/bench_masm.py [--quick]
 
 Rows: the paper's 4-module network (arenas/simple.toml, a realistic state), then seeded
 random networks of n modules over 2n propositions (1-3 preconditions, 1-3 add entries,
 0-2 delete entries each; half the propositions true; n/2 goals, n/8 of them protected).
-Columns: cycles/s of ``MaesNetwork.cycle(state, goals, protected)`` (the public API, name
-mappings in), of ``cycle_encoded`` (inputs encoded once per control step, as the arbiter
-does), of the plain-loop reference of the same formulas, and ticks/s of a py_trees
-reactive selector (memory=False) over Sequence(conditions..., action) per module.
+Contenders, each through ``cycle(state, goals, protected)`` (name mappings in): the
+compiled network, the numpy path (with its truth-vector cache emptied before each cycle
+when the situation changes: a situation it has not seen), the plain-loop reference of the
+same formulas, and a py_trees reactive selector (memory=False) over
+Sequence(conditions..., action) per module (it stops at the first applicable module, so it
+does less than a MASM cycle). Situations repeat, or change every cycle (64 variants of the
+base state, each proposition flipped with probability 1/4).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-import time
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import py_trees
 
+from benchmarks.harness import interleave, machine, num, ratio, ratios, span, table
 from cambrain.plugins.masm import MaesNetwork
 from cambrain.plugins.masm.reference import ReferenceNetwork
 
@@ -82,65 +83,105 @@ def py_trees_selector(lists, state) -> py_trees.behaviour.Behaviour:
     return py_trees.composites.Selector(name="root", memory=False, children=children)
 
 
-def rates(fns: dict[str, Callable[[], object]], budget: float, rounds: int = 7
-          ) -> dict[str, float]:
-    """Calls per second of each function: best batch over ``rounds`` rounds that take the
-    functions in turn (so that load from other processes hits all of them alike); a batch
-    lasts about ``budget / rounds`` seconds, at least one call."""
-    batch = {}
-    for name, fn in fns.items():
-        t0 = time.perf_counter()
-        fn()
-        batch[name] = max(1, int(budget / rounds / max(time.perf_counter() - t0, 1e-7)))
-    best = dict.fromkeys(fns, float("inf"))
-    for _ in range(rounds):
-        for name, fn in fns.items():
-            if batch[name] == 1 and best[name] < float("inf"):
-                continue  # one call already takes the whole budget: once is enough
-            t0 = time.perf_counter()
-            for _ in range(batch[name]):
-                fn()
-            best[name] = min(best[name], (time.perf_counter() - t0) / batch[name])
-    return {name: 1.0 / t for name, t in best.items()}
+def situations(names, base: dict, k: int, seed: int = 0) -> list[dict]:
+    """``k`` situations: ``base`` with each proposition flipped with probability 1/4."""
+    rng = np.random.default_rng(seed)
+    return [{j: (not v) if rng.random() < 0.25 else v for j, v in base.items()}
+            for _ in range(k)]
 
 
-def measure(label: str, case, budget: float) -> dict[str, float | str | int]:
+def cycling(step: Callable[[dict], object], states: list[dict], per_call: int = 50):
+    """``per_call`` cycles a call, situation ``states[k % len]`` at cycle k."""
+    state = {"k": 0}
+
+    def work() -> float:
+        k = state["k"]
+        for i in range(per_call):
+            step(states[(k + i) % len(states)])
+        state["k"] = k + per_call
+        return float(per_call)
+
+    return work
+
+
+def contenders(case, changing: bool, reference: bool = True) -> dict:
+    """Work closures for the compiled network, the numpy path (for a changing situation
+    with its truth-vector cache emptied before each cycle, i.e. a situation it has not
+    seen), the loop reference and a py_trees selector over the same preconditions."""
     lists, names, state, goals, protected = case
-    net = MaesNetwork.from_lists(lists, **PAPER, names=names, seed=0)
-    for _ in range(50):  # leave the all-zero start behind
-        net.cycle(state, goals, protected)
-    inputs = net.encode(state, goals, protected)
-    ref = ReferenceNetwork(lists, **PAPER, seed=0)
-    tree = py_trees_selector(lists, state)
-    r = rates({"masm": lambda: net.cycle(state, goals, protected),
-               "masm_encoded": lambda: net.cycle_encoded(inputs),
-               "reference": lambda: ref.cycle(state, goals, protected),
-               "py_trees": tree.tick_once}, budget)
-    return {"network": label, "modules": len(lists), **r,
-            "vs_reference": r["masm"] / r["reference"], "vs_py_trees": r["masm"] / r["py_trees"]}
+    states = situations(names, state, 64) if changing else [state]
+    compiled = MaesNetwork.from_lists(lists, **PAPER, names=names, seed=0, compiled=True)
+    numpy_net = MaesNetwork.from_lists(lists, **PAPER, names=names, seed=0, compiled=False)
+
+    def numpy_cycle(s):
+        if changing:
+            numpy_net._cache.clear()
+        numpy_net.cycle(s, goals, protected)
+
+    out = {"compiled": cycling(lambda s: compiled.cycle(s, goals, protected), states),
+           "numpy": cycling(numpy_cycle, states)}
+    if reference:
+        ref = ReferenceNetwork(lists, **PAPER, seed=0)
+        out["reference"] = cycling(lambda s: ref.cycle(s, goals, protected), states,
+                                   per_call=5 if len(lists) > 16 else 50)
+    truth = dict(state)
+    tree = py_trees_selector(lists, truth)
+
+    def tick(s):
+        truth.update(s)
+        tree.tick_once()
+
+    out["py_trees"] = cycling(tick, states)
+    return out
+
+
+def paper(rounds: int, budget: float) -> str:
+    rows = []
+    for changing in (False, True):
+        res = interleave(contenders(paper_case(), changing), rounds, budget)
+        c = res["compiled"]
+        rows.append(["changing every cycle" if changing else "repeating",
+                     span(c.cpu_rates, num), span(c.wall_rates, num),
+                     num(res["numpy"].cpu), num(res["reference"].cpu), num(res["py_trees"].cpu),
+                     span(ratios(c, res["reference"]), ratio),
+                     span(ratios(c, res["py_trees"]), ratio)])
+    return table(["paper's network (4 modules), situation", "compiled cycles per CPU-s",
+                  "per wall-s", "numpy path", "loop reference", "py_trees ticks",
+                  "x reference (per round)", "x py_trees (per round)"], rows)
+
+
+def sizes(ns: list[int], rounds: int, budget: float) -> tuple[str, list[tuple[int, float]]]:
+    rows, costs = [], []
+    for n in ns:
+        case = random_case(n)
+        res = interleave({**{f"changing {k}": v for k, v in
+                             contenders(case, True, reference=n <= 64).items()},
+                          "numpy repeating": contenders(case, False, False)["numpy"]},
+                         rounds, budget)
+        c = res["changing compiled"]
+        costs.append((n, 1e6 / c.cpu))
+        ref = res.get("changing reference")
+        rows.append([str(n), span(c.cpu_rates, num), f"{1e6 / c.cpu:.1f}",
+                     num(res["changing numpy"].cpu), num(res["numpy repeating"].cpu),
+                     num(ref.cpu) if ref else "-", num(res["changing py_trees"].cpu)])
+    return table(["modules", "compiled, changing, cycles per CPU-s", "us per cycle",
+                  "numpy, changing", "numpy, repeating", "loop reference, changing",
+                  "py_trees ticks, changing"], rows), costs
+
+
+def report(quick: bool = False) -> tuple[str, list[tuple[int, float]]]:
+    rounds, budget = (3, 0.1) if quick else (5, 0.25)
+    ns = [4, 16, 64, 256] if quick else [4, 16, 64, 256, 1024, 4096]
+    size_table, costs = sizes(ns, rounds, budget)
+    text = "\n".join([f"Measured by `python benchmarks/bench_masm.py`: {machine()}.", "",
+                      paper(rounds, budget), "", size_table])
+    return text, costs
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    parser.add_argument("--sizes", default="4,16,64,256,1024")
-    parser.add_argument("--budget", type=float, default=1.0,
-                        help="seconds per measured function and network")
-    args = parser.parse_args(argv)
-    rows = [measure("paper", paper_case(), args.budget)]
-    rows += [measure(f"random-{n}", random_case(n), args.budget)
-             for n in map(int, args.sizes.split(","))]
-    if args.json:
-        json.dump(rows, sys.stdout, indent=2)
-        print()
-        return 0
-    head = (f"{'network':<12}{'modules':>8}{'masm/s':>12}{'encoded/s':>12}{'reference/s':>13}"
-            f"{'py_trees/s':>12}{'x ref':>9}{'x py_trees':>11}")
-    print(head)
-    for r in rows:
-        print(f"{r['network']:<12}{r['modules']:>8}{r['masm']:>12,.0f}{r['masm_encoded']:>12,.0f}"
-              f"{r['reference']:>13,.1f}{r['py_trees']:>12,.0f}{r['vs_reference']:>9,.1f}"
-              f"{r['vs_py_trees']:>11.2f}")
+    parser.add_argument("--quick", action="store_true")
+    print(report(parser.parse_args(argv).quick)[0])
     return 0
 
 

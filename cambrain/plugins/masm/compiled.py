@@ -22,47 +22,58 @@ def _rows(entries: Entries, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return ptr, entries.name.astype(np.intp), entries.weight.astype(np.float64)
 
 
+def _packed(arrays: list[np.ndarray], dtype: type) -> tuple[np.ndarray, np.ndarray]:
+    """One array of all ``arrays`` and the offsets [len + 1] that slice them out again."""
+    offsets = np.zeros(len(arrays) + 1, np.int64)
+    np.cumsum([len(a) for a in arrays], out=offsets[1:])
+    return np.concatenate([np.asarray(a, dtype) for a in arrays]), offsets
+
+
 class CompiledTopology:
     """Static arrays of one topology and parameters, and the scratch a cycle needs."""
 
     def __init__(self, topology: Topology, params: MasmParameters) -> None:
         n = self.n = topology.n
         self.params = params
-        self.pre = _rows(topology.pre, n)
-        self.add = _rows(topology.add, n)
-        self.dele = _rows(topology.dele, n)
+        pre, add, dele = (_rows(e, n) for e in (topology.pre, topology.add, topology.dele))
         bw, fw, cf = topology.backward, topology.forward, topology.conflict
-        self.backward = (bw.src, bw.dst, bw.name, bw.weight)
-        self.forward = (fw.src, fw.dst, fw.name, fw.weight * (params.phi / params.gamma))
         keys = cf.src * n + cf.dst
         pairs, inverse = np.unique(keys, return_inverse=True)
-        order = np.argsort(inverse.ravel(), kind="stable")  # by pair, triple order within
-        ptr = np.zeros(pairs.size + 1, np.intp)
-        np.cumsum(np.bincount(inverse.ravel(), minlength=pairs.size), out=ptr[1:])
+        inverse = inverse.ravel()
+        order = np.argsort(inverse, kind="stable")  # by pair, triple order within
+        pair_ptr = np.zeros(pairs.size + 1, np.intp)
+        np.cumsum(np.bincount(inverse, minlength=pairs.size), out=pair_ptr[1:])
         src, dst = np.divmod(pairs, n)
         mirror_key = dst * n + src  # the pair (y, x) of each pair (x, y), if there is one
         mirror = np.searchsorted(pairs, mirror_key)
         found = np.zeros(pairs.size, bool)
         inside = mirror < pairs.size
         found[inside] = pairs[mirror[inside]] == mirror_key[inside]
-        self.pairs = (src.astype(np.intp), dst.astype(np.intp), ptr,
-                      cf.name[order].astype(np.intp), cf.weight[order].astype(np.float64),
-                      np.where(found, mirror, -1).astype(np.intp))
-        self.conflict_scale = params.delta / params.gamma
-        self._no_strengths = np.zeros(len(topology.names))
-        self._spread = np.zeros(n)
-        self._pair_on = np.zeros(pairs.size, bool)
-        self._candidates = np.zeros(n)
+        # order: kernels.PRE_PTR ... PAIR_MIRROR and kernels.PRE_W ... PAIR_W
+        self.ints, self.io = _packed(
+            [pre[0], pre[1], add[0], add[1], dele[0], dele[1], bw.src, bw.dst, bw.name,
+             fw.src, fw.dst, fw.name, src, dst, pair_ptr, cf.name[order],
+             np.where(found, mirror, -1)], np.int64)
+        self.floats, self.fo = _packed(
+            [pre[2], add[2], dele[2], bw.weight, fw.weight * (params.phi / params.gamma),
+             cf.weight[order]], np.float64)
+        self.values = np.array([params.phi, params.gamma, params.delta,
+                                params.delta / params.gamma, params.pi])
+        self._strengths = np.zeros((2, len(topology.names)))
+        self._scratch = np.zeros(2 * n + pairs.size)
 
     def encode(self, truth: np.ndarray, goals: np.ndarray | None,
                protected: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """(executable, external input) of each module in this situation."""
         executable, external = np.empty(self.n, bool), np.empty(self.n)
-        p = self.params
-        kernels.encode(truth, self._no_strengths if goals is None else goals,
-                       self._no_strengths if protected is None else protected,
-                       goals is not None, protected is not None, *self.pre, *self.add,
-                       *self.dele, p.phi, p.gamma, p.delta, executable, external)
+        strengths = self._strengths
+        use = np.array([goals is not None, protected is not None])
+        if goals is not None:
+            strengths[0] = goals
+        if protected is not None:
+            strengths[1] = protected
+        kernels.encode(truth, strengths, use, self.ints, self.io, self.floats, self.fo,
+                       self.values, executable, external)
         executable.setflags(write=False)  # shared by every Cycle of this situation
         return executable, external
 
@@ -70,12 +81,11 @@ class CompiledTopology:
               executable: np.ndarray, threshold: float) -> tuple[np.ndarray, int, float, int]:
         """(new activations, winner or -1, its activation, ties) of one cycle."""
         a = np.empty(self.n)
-        win, best, ties = kernels.cycle(
-            prev, external, truth, executable, *self.backward, *self.forward, *self.pairs,
-            self.conflict_scale, self.params.pi, threshold, a, self._spread, self._pair_on,
-            self._candidates)
+        win, best, ties = kernels.cycle(prev, external, truth, executable, self.ints, self.io,
+                                        self.floats, self.fo, self.values, threshold, a,
+                                        self._scratch)
         return a, win, best, ties
 
     def winners(self, best: float) -> np.ndarray:
         """The modules tied at ``best`` in the last cycle (for the rng to choose from)."""
-        return np.flatnonzero(self._candidates == best)
+        return np.flatnonzero(self._scratch[self.n:2 * self.n] == best)

@@ -76,86 +76,108 @@ def pairwise_sum(a: np.ndarray, start: int, n: int) -> float:
     return values[0]
 
 
+# Static arrays travel packed (one int and one float array, sliced by offsets): a numba
+# call costs about 0.15 us per argument, which for a 4-module network is most of a cycle.
+PRE_PTR, PRE_NAME, ADD_PTR, ADD_NAME, DEL_PTR, DEL_NAME = range(6)
+BW_SRC, BW_DST, BW_NAME, FW_SRC, FW_DST, FW_NAME = range(6, 12)
+PAIR_SRC, PAIR_DST, PAIR_PTR, PAIR_NAME, PAIR_MIRROR = range(12, 17)
+PRE_W, ADD_W, DEL_W, BW_W, FW_W, PAIR_W = range(6)
+PHI, GAMMA, DELTA, CONFLICT_SCALE, PI = range(5)
+
+
 @kernel
-def encode(truth: np.ndarray, goals: np.ndarray, protected: np.ndarray, use_goals: bool,
-           use_protected: bool, pre_ptr: np.ndarray, pre_name: np.ndarray,
-           pre_weight: np.ndarray, add_ptr: np.ndarray, add_name: np.ndarray,
-           add_weight: np.ndarray, del_ptr: np.ndarray, del_name: np.ndarray,
-           del_weight: np.ndarray, phi: float, gamma: float, delta: float,
+def encode(truth: np.ndarray, strengths: np.ndarray, use: np.ndarray, ints: np.ndarray,
+           io: np.ndarray, floats: np.ndarray, fo: np.ndarray, params: np.ndarray,
            executable: np.ndarray, external: np.ndarray) -> None:
     """Per module: executable (all preconditions true) and the external input
-    ``phi * inS + gamma * inG - delta * outR`` (lists as rows per module, in list order)."""
+    ``phi * inS + gamma * inG - delta * outR``; ``strengths`` rows are goals and protected
+    goals, used where ``use`` is set (lists as rows per module, in list order)."""
+    pre_ptr, pre_name = ints[io[PRE_PTR]:io[PRE_PTR + 1]], ints[io[PRE_NAME]:io[PRE_NAME + 1]]
+    add_ptr, add_name = ints[io[ADD_PTR]:io[ADD_PTR + 1]], ints[io[ADD_NAME]:io[ADD_NAME + 1]]
+    del_ptr, del_name = ints[io[DEL_PTR]:io[DEL_PTR + 1]], ints[io[DEL_NAME]:io[DEL_NAME + 1]]
+    pre_w, add_w = floats[fo[PRE_W]:fo[PRE_W + 1]], floats[fo[ADD_W]:fo[ADD_W + 1]]
+    del_w = floats[fo[DEL_W]:fo[DEL_W + 1]]
+    phi, gamma, delta = params[PHI], params[GAMMA], params[DELTA]
     for x in range(executable.shape[0]):
         s = 0.0
         true_pre = 0.0
         for e in range(pre_ptr[x], pre_ptr[x + 1]):
             t = 1.0 if truth[pre_name[e]] else 0.0
-            s += pre_weight[e] * t
+            s += pre_w[e] * t
             true_pre += t
         executable[x] = true_pre >= pre_ptr[x + 1] - pre_ptr[x]
         v = phi * s
-        if use_goals:
+        if use[0]:
             g = 0.0
             for e in range(add_ptr[x], add_ptr[x + 1]):
-                g += add_weight[e] * goals[add_name[e]]
+                g += add_w[e] * strengths[0, add_name[e]]
             v = v + gamma * g
-        if use_protected:
+        if use[1]:
             r = 0.0
             for e in range(del_ptr[x], del_ptr[x + 1]):
-                r += del_weight[e] * protected[del_name[e]]
+                r += del_w[e] * strengths[1, del_name[e]]
             v = v - delta * r
         external[x] = v
 
 
 @kernel
 def cycle(prev: np.ndarray, external: np.ndarray, truth: np.ndarray,
-          executable: np.ndarray, bw_src: np.ndarray, bw_dst: np.ndarray,
-          bw_name: np.ndarray, bw_weight: np.ndarray, fw_src: np.ndarray,
-          fw_dst: np.ndarray, fw_name: np.ndarray, fw_weight: np.ndarray,
-          pair_src: np.ndarray, pair_dst: np.ndarray, pair_ptr: np.ndarray,
-          pair_name: np.ndarray, pair_weight: np.ndarray, pair_mirror: np.ndarray,
-          conflict_scale: float, pi: float, threshold: float, a: np.ndarray,
-          spread: np.ndarray, pair_on: np.ndarray, candidates: np.ndarray) -> tuple:
+          executable: np.ndarray, ints: np.ndarray, io: np.ndarray, floats: np.ndarray,
+          fo: np.ndarray, params: np.ndarray, threshold: float, a: np.ndarray,
+          scratch: np.ndarray) -> tuple:
     """One cycle from ``prev`` into ``a``; returns (winner, its activation, ties): the
     first most active executable module at or above ``threshold`` (-1 and -1.0 if none)
-    and how many share its activation. ``candidates`` holds what ``argmax`` ran over."""
+    and how many share its activation. ``scratch [2n + pairs]``: its second n entries
+    keep what ``argmax`` ran over."""
+    bw_src, bw_dst = ints[io[BW_SRC]:io[BW_SRC + 1]], ints[io[BW_DST]:io[BW_DST + 1]]
+    bw_name, bw_w = ints[io[BW_NAME]:io[BW_NAME + 1]], floats[fo[BW_W]:fo[BW_W + 1]]
+    fw_src, fw_dst = ints[io[FW_SRC]:io[FW_SRC + 1]], ints[io[FW_DST]:io[FW_DST + 1]]
+    fw_name, fw_w = ints[io[FW_NAME]:io[FW_NAME + 1]], floats[fo[FW_W]:fo[FW_W + 1]]
+    pair_src = ints[io[PAIR_SRC]:io[PAIR_SRC + 1]]
+    pair_dst = ints[io[PAIR_DST]:io[PAIR_DST + 1]]
+    pair_ptr = ints[io[PAIR_PTR]:io[PAIR_PTR + 1]]
+    pair_name = ints[io[PAIR_NAME]:io[PAIR_NAME + 1]]
+    pair_mirror = ints[io[PAIR_MIRROR]:io[PAIR_MIRROR + 1]]
+    pair_w = floats[fo[PAIR_W]:fo[PAIR_W + 1]]
     n = a.shape[0]
+    spread, candidates, pair_on = scratch[:n], scratch[n:2 * n], scratch[2 * n:]
     for x in range(n):
         a[x] = prev[x] + external[x]
         spread[x] = 0.0
     spreads = False
     for k in range(bw_src.shape[0]):  # backward: non-executable senders, false names
         if not truth[bw_name[k]] and not executable[bw_src[k]]:
-            spread[bw_dst[k]] += prev[bw_src[k]] * bw_weight[k]
+            spread[bw_dst[k]] += prev[bw_src[k]] * bw_w[k]
             spreads = True
     for k in range(fw_src.shape[0]):  # forward: executable senders, false names
         if not truth[fw_name[k]] and executable[fw_src[k]]:
-            spread[fw_dst[k]] += prev[fw_src[k]] * fw_weight[k]
+            spread[fw_dst[k]] += prev[fw_src[k]] * fw_w[k]
             spreads = True
     if spreads:
         for x in range(n):
             a[x] += spread[x]
     conflicts = False
     for p in range(pair_src.shape[0]):
-        pair_on[p] = False
+        pair_on[p] = 0.0
         for e in range(pair_ptr[p], pair_ptr[p + 1]):
             if truth[pair_name[e]]:
-                pair_on[p] = True
+                pair_on[p] = 1.0
                 conflicts = True
     if conflicts:
+        scale = params[CONFLICT_SCALE]
         for x in range(n):
             spread[x] = 0.0
         for p in range(pair_src.shape[0]):
-            if not pair_on[p]:
+            if pair_on[p] == 0.0:
                 continue
             w = 0.0
             for e in range(pair_ptr[p], pair_ptr[p + 1]):
                 if truth[pair_name[e]]:
-                    w += pair_weight[e]
+                    w += pair_w[e]
             xa, ya = prev[pair_src[p]], prev[pair_dst[p]]
-            take = min(ya, xa * (w * conflict_scale))
+            take = min(ya, xa * (w * scale))
             m = pair_mirror[p]
-            if m >= 0 and pair_on[m] and xa < ya:  # both conflict: only the stronger takes
+            if m >= 0 and pair_on[m] != 0.0 and xa < ya:  # both conflict: the stronger takes
                 take = 0.0
             spread[pair_dst[p]] += take
         for x in range(n):
@@ -164,7 +186,7 @@ def cycle(prev: np.ndarray, external: np.ndarray, truth: np.ndarray,
         a[x] = max(a[x], 0.0)
     total = pairwise_sum(a, 0, n)
     if total > 0.0:
-        scale = pi * n
+        scale = params[PI] * n
         for x in range(n):
             a[x] = a[x] / total
         for x in range(n):

@@ -235,6 +235,9 @@ class MaesNetwork:
             truth[positions] = values >= 0.5
         g = self._strengths(goals, "goals") if goals else None
         r = self._strengths(protected, "protected") if protected else None
+        if self._compiled is not None:  # truth is ours: no copy needed
+            executable, external = self._compiled.encode(truth, g, r)
+            return Inputs(None, external, truth, executable)
         return self.encode_arrays(truth, g, r)
 
     def encode_arrays(self, truth: np.ndarray, goals: np.ndarray | None = None,
