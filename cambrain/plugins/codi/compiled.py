@@ -26,25 +26,29 @@ class CompiledNetwork(GatherNetwork):
         cell_base = (np.arange(P) * (N + 1))[:, None]
         silent = np.repeat(cell_base[:, 0] + N, N)
         flat_cell = (cell_base + np.arange(N)).reshape(-1)  # cell (acc) index -> code index
-        rows, ptr, src = compressed(self._cell_src.reshape(P * N, -1), silent)
-        self._relay = (flat_cell[rows], ptr, src)
-        rows, ptr, src = compressed(self._neuron_src.reshape(P * N, -1), silent)
+        relay, relay_ptr, relay_src = compressed(self._cell_src.reshape(P * N, -1), silent)
+        rows, ptr, neuron_src = compressed(self._neuron_src.reshape(P * N, -1), silent)
         neurons = np.flatnonzero(self._neuron_code.reshape(-1))  # every neuron, even unwired
         listened = np.zeros(P * N, np.intp)
         listened[rows] = np.diff(ptr)
-        n_ptr = np.zeros(len(neurons) + 1, np.intp)
-        np.cumsum(listened[neurons], out=n_ptr[1:])
+        neuron_ptr = np.zeros(len(neurons) + 1, np.intp)
+        np.cumsum(listened[neurons], out=neuron_ptr[1:])
         # rows are ascending and a subset of neurons: their sources stay in the same order
-        self._neuron = (flat_cell[neurons], neurons, n_ptr, src)
-        self._neuron_code_flat = self._neuron_code.reshape(-1)[neurons]
         if self.grown.io is not None:
             self._in_flat = (cell_base + self._in).reshape(-1)
-            self._out_flat = (cell_base + self._out).reshape(-1)
-            self._in_code_flat = self._in_code.reshape(-1)
+            out_flat = (cell_base + self._out).reshape(-1)
+            in_code = self._in_code.reshape(-1)
         else:
-            self._in_flat = self._out_flat = np.zeros(0, np.intp)
-            self._in_code_flat = np.zeros(0, np.uint8)
-        self._scratch = np.zeros(len(self._relay[0]) + len(neurons), np.uint8)
+            self._in_flat = out_flat = np.zeros(0, np.intp)
+            in_code = np.zeros(0, np.uint8)
+        # in the order of kernels.RELAY ... OUTPUTS
+        parts = [flat_cell[relay], relay_ptr, relay_src, flat_cell[neurons], neurons,
+                 neuron_ptr, neuron_src, self._in_flat, out_flat]
+        self._wo = np.zeros(len(parts) + 1, np.int64)
+        np.cumsum([len(p) for p in parts], out=self._wo[1:])
+        self._wiring = np.concatenate(parts).astype(np.int64)
+        self._codes = np.concatenate([self._neuron_code.reshape(-1)[neurons], in_code,
+                                      np.zeros(len(relay) + len(neurons), np.uint8)])
 
     def reset(self) -> None:
         super().reset()
@@ -77,11 +81,7 @@ class CompiledNetwork(GatherNetwork):
             spikes = np.zeros((n - done, len(self._in_flat)), bool)
         else:
             spikes = spikes[done:].reshape(n - done, -1)
-        relay, relay_ptr, relay_src = self._relay
-        neuron, neuron_acc, neuron_ptr, neuron_src = self._neuron
-        signal_steps(self._code.reshape(-1), self._acc.reshape(-1), relay, relay_ptr,
-                     relay_src, neuron, neuron_acc, self._neuron_code_flat,
-                     neuron_ptr, neuron_src, self._in_flat, self._in_code_flat, spikes,
-                     self._out_flat, out[done:].reshape(n - done, -1), self.threshold,
-                     ACC_FLOOR, self._scratch)
+        signal_steps(self._code.reshape(-1), self._acc.reshape(-1), self._wiring, self._wo,
+                     self._codes, spikes, out[done:].reshape(n - done, -1), self.threshold,
+                     ACC_FLOOR)
         return out

@@ -14,22 +14,35 @@ import numpy as np
 
 from cambrain.core.jit import kernel
 
+#: Offsets into the packed wiring (a numba call costs about 0.15 us per argument, a third
+#: of a 16-step call for one 12 x 12 module when every list travels on its own).
+RELAY, RELAY_PTR, RELAY_SRC, NEURON, NEURON_ACC, NEURON_PTR, NEURON_SRC, INPUTS, OUTPUTS = \
+    range(9)
+
 
 @kernel
-def signal_steps(code: np.ndarray, acc: np.ndarray,
-                 relay: np.ndarray, relay_ptr: np.ndarray, relay_src: np.ndarray,
-                 neuron: np.ndarray, neuron_acc: np.ndarray, neuron_code: np.ndarray,
-                 neuron_ptr: np.ndarray, neuron_src: np.ndarray,
-                 inputs: np.ndarray, in_code: np.ndarray, spikes: np.ndarray,
-                 out_cells: np.ndarray,
-                 out: np.ndarray, threshold: int, floor: int, scratch: np.ndarray) -> None:
+def signal_steps(code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: np.ndarray,
+                 codes: np.ndarray, spikes: np.ndarray, out: np.ndarray, threshold: int,
+                 floor: int) -> None:
     """``n = out.shape[0]`` synchronous steps on the flat codes ``code`` (every module's
     cells plus its silent slot) and accumulators ``acc`` (flat, one per cell).
 
-    After each step k the flat cells ``inputs`` take ``in_code`` where ``spikes[k]`` is
-    set, else 0 (pass an empty ``inputs`` for no inputs: the cells then keep their own);
-    ``out[k, j]`` is set when flat cell ``out_cells[j]`` carries a code after step k."""
-    n_relay, n_neuron = relay.shape[0], neuron.shape[0]
+    ``wiring`` holds, sliced by the offsets ``wo``: the relay cells with row pointers into
+    the cells they OR; the neurons (code and accumulator index) with row pointers into
+    their child dendrites; the input and the output cells. ``codes`` holds each neuron's
+    code, then each input's code, then scratch for one step's new codes. After step k an
+    input cell takes its code where ``spikes[k]`` is set, else 0; ``out[k, j]`` is set
+    when output j carries a code after step k."""
+    relay, relay_ptr = wiring[wo[RELAY]:wo[RELAY + 1]], wiring[wo[RELAY_PTR]:wo[RELAY_PTR + 1]]
+    relay_src = wiring[wo[RELAY_SRC]:wo[RELAY_SRC + 1]]
+    neuron = wiring[wo[NEURON]:wo[NEURON + 1]]
+    neuron_acc = wiring[wo[NEURON_ACC]:wo[NEURON_ACC + 1]]
+    neuron_ptr = wiring[wo[NEURON_PTR]:wo[NEURON_PTR + 1]]
+    neuron_src = wiring[wo[NEURON_SRC]:wo[NEURON_SRC + 1]]
+    inputs, out_cells = wiring[wo[INPUTS]:wo[INPUTS + 1]], wiring[wo[OUTPUTS]:wo[OUTPUTS + 1]]
+    n_relay, n_neuron, n_in = relay.shape[0], neuron.shape[0], inputs.shape[0]
+    neuron_code, in_code = codes[:n_neuron], codes[n_neuron:n_neuron + n_in]
+    scratch = codes[n_neuron + n_in:]
     for k in range(out.shape[0]):
         for i in range(n_relay):
             v = np.uint8(0)
@@ -54,7 +67,7 @@ def signal_steps(code: np.ndarray, acc: np.ndarray,
             code[relay[i]] = scratch[i]
         for i in range(n_neuron):
             code[neuron[i]] = scratch[n_relay + i]
-        for j in range(inputs.shape[0]):
+        for j in range(n_in):
             code[inputs[j]] = in_code[j] if spikes[k, j] else 0
         for j in range(out_cells.shape[0]):
             out[k, j] = code[out_cells[j]] != 0
