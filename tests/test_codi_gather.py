@@ -17,7 +17,8 @@ from cambrain.plugins.codi import (
     random_chromosomes,
 )
 from cambrain.plugins.codi.compiled import CompiledNetwork
-from cambrain.plugins.codi.gather import COMPILED_MAX_CELLS, GatherNetwork, network
+from cambrain.plugins.codi.fused import FusedNetwork
+from cambrain.plugins.codi.gather import COMPILED_MAX_POPULATION, GatherNetwork, network
 
 spaces = st.sampled_from([(4, 4), (5, 6), (8, 8), (10, 9), (12, 12), (4, 5, 4), (6, 8, 6)])
 
@@ -40,16 +41,19 @@ def test_gather_equals_bit_packed_step_by_step(space, density, seed, torus, thre
     io = IOMapping.default(space, n_inputs=n_inputs) if n_inputs else None
     grown = grow(random_chromosomes(rng, population, space, density), io, torus=torus)
     packed, gather = Network(grown, threshold), GatherNetwork(grown, threshold)
-    compiled = CompiledNetwork(grown, threshold)
+    compiled, fused = CompiledNetwork(grown, threshold), FusedNetwork(grown, threshold)
     for n in (6, 1, 6, 3):  # several calls: state carries over between control steps
         spikes = rng.random((n, population, n_inputs)) < rate if io else None
         fired = gather.step(n, spikes)
         assert (packed.step(n, spikes) == fired).all()
         assert (compiled.step(n, spikes) == fired).all()
+        assert (fused.step(n, spikes) == fired).all()
         assert_same_state(packed, gather)
         assert_same_state(compiled, gather)
-    for net in (packed, gather, compiled):
+        assert_same_state(fused, gather)
+    for net in (packed, gather, compiled, fused):
         net.reset()
+    assert_same_state(fused, gather)
     assert_same_state(packed, gather)
     assert_same_state(compiled, gather)
     assert not compiled.excitatory().any() and not compiled.accumulators().any()
@@ -68,7 +72,7 @@ def test_gather_equals_bit_packed_on_arbitrary_hand_drawn_structures(seed, torus
     gate = rng.integers(0, 4, (P, *space)).astype(np.uint8)
     grown = Grown.from_arrays(ct, gate, rng.random((P, *space)) < 0.4, io, torus=torus)
     nets = Network(grown, threshold), GatherNetwork(grown, threshold), \
-        CompiledNetwork(grown, threshold)
+        CompiledNetwork(grown, threshold), FusedNetwork(grown, threshold)
     exc, inh = rng.random((2, P, *space)) < 0.3
     acc = rng.integers(-8, 8, (P, *space))
     for net in nets:
@@ -76,16 +80,16 @@ def test_gather_equals_bit_packed_on_arbitrary_hand_drawn_structures(seed, torus
     for k in range(5):
         spikes = rng.random((3, P, 4)) < 0.5
         fired = [net.step(3, spikes) for net in nets]
-        assert (fired[0] == fired[1]).all() and (fired[2] == fired[1]).all()
-        assert_same_state(nets[0], nets[1])
-        assert_same_state(nets[2], nets[1])
+        for other in (0, 2, 3):
+            assert (fired[other] == fired[1]).all()
+            assert_same_state(nets[other], nets[1])
         if k == 2:  # a state set by hand between steps, again
             for net in nets:
                 net.set_state(excitatory=inh, accumulators=-acc // 2)
     fired = [net.step(4) for net in nets]  # no inputs: the cells keep theirs
-    assert (fired[0] == fired[1]).all() and (fired[2] == fired[1]).all()
-    assert_same_state(nets[0], nets[1])
-    assert_same_state(nets[2], nets[1])
+    for other in (0, 2, 3):
+        assert (fired[other] == fired[1]).all()
+        assert_same_state(nets[other], nets[1])
 
 
 def test_set_state_is_read_back_and_checks_shapes():
@@ -93,7 +97,7 @@ def test_set_state_is_read_back_and_checks_shapes():
     grown = grow(random_chromosomes(rng, 2, (10, 8), 0.2), IOMapping.default((10, 8)))
     exc = rng.random((2, 10, 8)) < 0.3
     acc = rng.integers(-8, 8, (2, 10, 8))
-    for engine in (Network, GatherNetwork, CompiledNetwork):
+    for engine in (Network, GatherNetwork, CompiledNetwork, FusedNetwork):
         net = engine(grown)
         net.set_state(excitatory=exc, inhibitory=~exc, accumulators=acc)
         assert (net.excitatory() == exc).all() and (net.accumulators() == acc).all()
@@ -106,10 +110,11 @@ def test_set_state_is_read_back_and_checks_shapes():
 
 def test_network_picks_the_faster_engine_for_the_population():
     rng = np.random.default_rng(0)
-    fits = COMPILED_MAX_CELLS // 144  # 12 x 12 modules
+    fits = COMPILED_MAX_POPULATION
     assert isinstance(network(grow(random_chromosomes(rng, fits, (12, 12), 0.1))),
                       CompiledNetwork)
-    assert isinstance(network(grow(random_chromosomes(rng, fits + 1, (12, 12), 0.1))), Network)
+    assert isinstance(network(grow(random_chromosomes(rng, fits + 1, (12, 12), 0.1))),
+                      FusedNetwork)
     for space in [(32, 32), (12, 12, 12), (24, 24, 24)]:  # one module: always compiled
         assert isinstance(network(grow(random_chromosomes(rng, 1, space, 0.1))),
                           CompiledNetwork)
@@ -119,17 +124,19 @@ def test_modules_without_inputs_and_bad_arguments():
     io = IOMapping.default((8, 8), n_inputs=0)
     grown = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1), io)
     assert GatherNetwork(grown).step(5).shape == (5, 1, 2)
+    assert (FusedNetwork(grown).step(5) == GatherNetwork(grown).step(5)).all()
+    assert FusedNetwork(grown).step(0).shape == (0, 1, 2)
     assert (CompiledNetwork(grown).step(5) == GatherNetwork(grown).step(5)).all()
     assert CompiledNetwork(grown).step(0).shape == (0, 1, 2)
     grown = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1),
                  IOMapping.default((8, 8)))
     with pytest.raises(ValueError, match="threshold"):
         GatherNetwork(grown, 0)
-    for engine in (GatherNetwork, CompiledNetwork):
+    for engine in (GatherNetwork, CompiledNetwork, FusedNetwork):
         with pytest.raises(ValueError, match="inputs must have shape"):
             engine(grown).step(3, np.zeros((3, 1, 7), bool))
     bare = grow(random_chromosomes(np.random.default_rng(0), 1, (8, 8), 0.1))
-    for engine in (GatherNetwork, CompiledNetwork):
+    for engine in (GatherNetwork, CompiledNetwork, FusedNetwork):
         with pytest.raises(ValueError, match="no input cells"):
             engine(bare).step(1, np.zeros((1, 1, 8), bool))
 

@@ -36,25 +36,25 @@ from .signalling import (
 _NET = np.array([0, 1, -1, 0], dtype=np.int8)
 EXC, INH = np.uint8(1), np.uint8(2)
 
-#: The compiled per-cell kernel (:mod:`.compiled`) costs about 4 ns per cell of every
-#: module and step, the packed engine about 140-200 us per step up to 64 modules: the
-#: kernel is the faster up to about 40,000 cells in all (one module of any allowed size,
-#: 270 of 12 x 12, 40 of 32 x 32); ``python benchmarks/bench_codi.py --crossover``.
-#: The gather engine is the kernel's reference (tests compare them cell for cell).
-COMPILED_MAX_CELLS = 40_000
+#: The compiled per-cell kernel (:mod:`.compiled`) costs about 3-5 ns per cell of every
+#: module and step; the fused bit-packed kernel (:mod:`.fused`) about 20-40 ns per cell for
+#: up to 64 modules at once: the per-cell kernel is the faster up to about 12 modules
+#: (measured 1..64 modules of 12 x 12, 32 x 32, 12 x 12 x 12; docs/performance.md, CoDi).
+COMPILED_MAX_POPULATION = 12
 
 
 def network(grown: Grown, threshold: int = 2) -> Network | GatherNetwork:
-    """The faster signalling engine for this population (compiled for few cells, bit-packed
-    for many); all engines follow the same rule."""
+    """The faster signalling engine for this population (per cell for a few modules,
+    bit-packed and fused for more); all engines follow the same rule."""
     from .compiled import CompiledNetwork  # imports this module
+    from .fused import FusedNetwork
 
-    if grown.population * math.prod(grown.space) <= COMPILED_MAX_CELLS:
+    if grown.population <= COMPILED_MAX_POPULATION:
         return CompiledNetwork(grown, threshold)
-    return Network(grown, threshold)
+    return FusedNetwork(grown, threshold)
 
 
-def _flat(cells: tuple[tuple[int, ...], ...], space: tuple[int, ...]) -> np.ndarray:
+def flat_cells(cells: tuple[tuple[int, ...], ...], space: tuple[int, ...]) -> np.ndarray:
     """Flat C-order indices of I/O cells (an empty tuple of cells is allowed)."""
     return np.array([np.ravel_multi_index(c, space) for c in cells], dtype=np.intp)
 
@@ -84,8 +84,8 @@ class GatherNetwork:
         self.n_inputs = len(io.inputs) if io else 0
         self.n_outputs = len(io.outputs) if io else 0
         if io is not None:
-            self._in = _flat(io.inputs, grown.space)
-            self._out = _flat(io.outputs, grown.space)
+            self._in = flat_cells(io.inputs, grown.space)
+            self._out = flat_cells(io.outputs, grown.space)
             in_code = np.where(inh[:, self._in], INH, EXC)
             self._in_code = np.where(ct[:, self._in] == INPUT, in_code, 0).astype(np.uint8)
         self.reset()

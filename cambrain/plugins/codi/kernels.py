@@ -81,3 +81,99 @@ def compressed(src: np.ndarray, silent: np.ndarray) -> tuple[np.ndarray, ...]:
     ptr = np.zeros(len(rows) + 1, np.intp)
     np.cumsum(live[rows].sum(axis=1), out=ptr[1:])
     return rows, ptr, src[rows][live[rows]].astype(np.intp)
+
+
+@kernel
+def packed_steps(exc: np.ndarray, inh: np.ndarray, exc2: np.ndarray, inh2: np.ndarray,
+                 acc: np.ndarray, neighbour: np.ndarray, cell_link: np.ndarray,
+                 neuron_link: np.ndarray, neuron_sign: np.ndarray, inputs: np.ndarray,
+                 in_sign: np.ndarray, spikes: np.ndarray, outputs: np.ndarray,
+                 out: np.ndarray, threshold: int) -> int:
+    """The bit-packed rule (:class:`~.signalling.Network`) for ``n = out.shape[0]`` steps,
+    all passes of a step fused in one loop over words and cells, accumulator planes kept
+    in registers. ``exc``, ``inh`` [W, N] are the channels (``exc2``, ``inh2`` the other buffer:
+    returns 1 when the state ended there), ``acc`` [5, W, N] the planes, ``neighbour``
+    [N, D] the flat neighbour per face (-1 off the edge), ``cell_link``, ``neuron_link``
+    [D, W, N], ``neuron_sign`` [2, W, N] (excitatory, inhibitory neurons), ``in_sign``
+    [2, W, n_in], ``spikes`` [W, n, n_in] (no inputs: n_in = 0), ``out`` [n, W, n_out]."""
+    W, N = exc.shape
+    D = neighbour.shape[1]
+    src_e, src_i, dst_e, dst_i = exc, inh, exc2, inh2
+    flip = 0
+    for k in range(out.shape[0]):
+        for w in range(W):
+            for c in range(N):
+                ne = np.uint64(0)
+                ni = np.uint64(0)
+                a0, a1, a2, a3, a4 = acc[0, w, c], acc[1, w, c], acc[2, w, c], \
+                    acc[3, w, c], acc[4, w, c]
+                for d in range(D):  # cells OR their links; neurons add excitatory bits
+                    j = neighbour[c, d]
+                    if j < 0:
+                        continue
+                    e, i = src_e[w, j], src_i[w, j]
+                    link = cell_link[d, w, c]
+                    ne |= link & e
+                    ni |= link & i
+                    m = neuron_link[d, w, c] & e
+                    if m:  # acc += m, ripple carry over the planes
+                        t = a0 & m
+                        a0 ^= m
+                        m = t
+                        t = a1 & m
+                        a1 ^= m
+                        m = t
+                        t = a2 & m
+                        a2 ^= m
+                        m = t
+                        t = a3 & m
+                        a3 ^= m
+                        a4 ^= t
+                for d in range(D):  # then subtract inhibitory bits, as the packed engine
+                    j = neighbour[c, d]
+                    if j < 0:
+                        continue
+                    m = neuron_link[d, w, c] & src_i[w, j]
+                    if m:  # acc -= m, ripple borrow
+                        t = ~a0 & m
+                        a0 ^= m
+                        m = t
+                        t = ~a1 & m
+                        a1 ^= m
+                        m = t
+                        t = ~a2 & m
+                        a2 ^= m
+                        m = t
+                        t = ~a3 & m
+                        a3 ^= m
+                        a4 ^= t
+                low = ~a3 & a4  # below the floor: clamp to -8
+                a3 |= low
+                keep = ~low
+                a0 &= keep
+                a1 &= keep
+                a2 &= keep
+                eq = ~a4  # non-negative, then compare the low planes with threshold
+                fire = np.uint64(0)
+                for b in range(3, -1, -1):
+                    plane = a3 if b == 3 else a2 if b == 2 else a1 if b == 1 else a0
+                    if (threshold >> b) & 1:
+                        eq &= plane
+                    else:
+                        fire |= eq & plane
+                        eq &= ~plane
+                fire |= eq
+                keep = ~fire
+                acc[0, w, c], acc[1, w, c], acc[2, w, c] = a0 & keep, a1 & keep, a2 & keep
+                acc[3, w, c], acc[4, w, c] = a3 & keep, a4 & keep
+                dst_e[w, c] = ne | (fire & neuron_sign[0, w, c])
+                dst_i[w, c] = ni | (fire & neuron_sign[1, w, c])
+            for j in range(inputs.shape[0]):
+                s = spikes[w, k, j]
+                dst_e[w, inputs[j]] = s & in_sign[0, w, j]
+                dst_i[w, inputs[j]] = s & in_sign[1, w, j]
+            for j in range(outputs.shape[0]):
+                out[k, w, j] = dst_e[w, outputs[j]] | dst_i[w, outputs[j]]
+        src_e, src_i, dst_e, dst_i = dst_e, dst_i, src_e, src_i
+        flip ^= 1
+    return flip

@@ -81,7 +81,8 @@ def light_law(poses: np.ndarray, lamps: np.ndarray, sensors: np.ndarray,
     distance ``nearest [N]`` from each centre to its nearest lamp; returns whether any lamp
     is within ``lit reach`` of any robot (if not, ``out`` is not filled: all read
     ``light_start``). ``lamps`` rows: (x, y, reach, drop per mm, lit reach); ``sensors``
-    rows: (x, y, cos(-axis), sin(-axis)) in the robot frame. Lamps add up in order."""
+    rows: (x, y, cos(-axis), sin(-axis)) in the robot frame. Lamps add up in order; a
+    lamp beyond lit reach of a robot adds exactly 0.0 and is skipped."""
     n_lamps = lamps.shape[0]
     lit = False
     for r in range(poses.shape[0]):
@@ -103,6 +104,8 @@ def light_law(poses: np.ndarray, lamps: np.ndarray, sensors: np.ndarray,
             total = 0.0
             for m in range(n_lamps):
                 relx, rely = lamps[m, 0] - x, lamps[m, 1] - y
+                if math.hypot(relx, rely) >= lamps[m, 4] + 1.0:
+                    continue  # lights no sensor: its drop is 0.0 (+1 mm against rounding)
                 vx = (relx * rc - rely * rs) - sensors[s, 0]
                 vy = (relx * rs + rely * rc) - sensors[s, 1]
                 d = math.hypot(vx, vy) + 1e-12

@@ -1,0 +1,103 @@
+"""End to end: ``cambrain run <scenario> --no-rerun`` as a user runs it, in subprocesses.
+
+Each round runs, back to back, every (tree, scenario) contender twice: a short run (its
+CPU time is the start-up: imports, building, growing the modules, loading the compiled
+kernels, plus a few steps) and a long one; steps per CPU-second after start-up are
+``(long - short steps) / (long - short CPU)``. CPU time and peak memory are the child's
+own (``os.wait4``). ``--compare TREE`` adds another checkout (e.g. the main branch) as a
+contender, run with ``PYTHONPATH=TREE``, and checks that both print the same summary.
+
+    python benchmarks/bench_run.py [--steps 20000] [--rounds 3] [--compare /path/to/tree]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from benchmarks.harness import machine, num, table
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = 200
+
+
+def run_cli(tree: Path, scenario: str, steps: int) -> tuple[float, float, float, str]:
+    """(CPU s, wall s, peak MiB, stdout) of one ``cambrain run`` in a fresh interpreter."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    cmd = [sys.executable, "-m", "cambrain.cli", "run", str(tree / "arenas" / scenario),
+           "--no-rerun", "--steps", str(steps)]
+    t = time.perf_counter()
+    proc = subprocess.Popen(cmd, env=env, cwd="/", stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode})")
+    return usage.ru_utime + usage.ru_stime, wall, usage.ru_maxrss / 1024.0, out
+
+
+def measure(contenders: dict[str, tuple[Path, str]], steps: int, rounds: int) -> dict:
+    res = {k: {"rate": [], "startup": [], "startup_wall": [], "peak": [], "out": ""}
+           for k in contenders}
+    for _ in range(rounds):
+        for key, (tree, scenario) in contenders.items():
+            short_cpu, short_wall, _, _ = run_cli(tree, scenario, SHORT)
+            long_cpu, _, peak, out = run_cli(tree, scenario, steps)
+            rate = (steps - SHORT) / (long_cpu - short_cpu)
+            r = res[key]
+            r["rate"].append(rate)
+            r["startup"].append(short_cpu - SHORT / rate)
+            r["startup_wall"].append(short_wall)
+            r["peak"].append(peak)
+            r["out"] = out
+    return res
+
+
+def summary(out: str) -> str:
+    """The run's result table (the lines that must not change), without timings."""
+    return "\n".join(line for line in out.splitlines() if "│" in line)
+
+
+def report(steps: int = 20000, rounds: int = 3, compare: Path | None = None) -> str:
+    contenders = {"simple.toml (MASM + CoDi)": (ROOT, "simple.toml"),
+                  "simple-programmed.toml (peer)": (ROOT, "simple-programmed.toml")}
+    if compare is not None:
+        contenders[f"simple.toml, {compare}"] = (compare, "simple.toml")
+    res = measure(contenders, steps, rounds)
+    rows = []
+    for key, r in res.items():
+        rows.append([key, f"{num(statistics.median(r['rate']))} ({num(min(r['rate']))}-"
+                          f"{num(max(r['rate']))})",
+                     f"{statistics.median(r['startup']):.2f}",
+                     f"{statistics.median(r['startup_wall']):.2f}",
+                     f"{max(r['peak']):.0f}"])
+    lines = [f"Measured by `python benchmarks/bench_run.py --steps {steps}`: {machine()}.", "",
+             table(["`cambrain run ... --no-rerun`", f"steps per CPU-s after start-up "
+                    f"({steps:,} steps)", "start-up, CPU s", f"{SHORT} steps, wall s",
+                    "peak memory, MiB"], rows)]
+    if compare is not None:
+        same = summary(res[f"simple.toml, {compare}"]["out"]) == \
+            summary(res["simple.toml (MASM + CoDi)"]["out"])
+        lines += ["", f"The {steps:,}-step summaries of both trees are "
+                      f"{'identical' if same else 'DIFFERENT'}."]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--compare", type=Path, help="another checkout to run beside this one")
+    args = ap.parse_args()
+    print(report(args.steps, args.rounds, args.compare))
+
+
+if __name__ == "__main__":
+    main()
