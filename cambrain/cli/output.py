@@ -115,8 +115,10 @@ def result_table(result: Any) -> Table:
     t.add_row("steps survived", str(result.steps))
     t.add_row("stopped because", result.stop_reason)
     t.add_row("alive at the end", "yes" if result.alive else "no")
-    t.add_row("recharges", str(result.recharges))
+    t.add_row("recharges (visits that charged)", str(result.recharges))
+    t.add_row("charging steps", str(result.charging_steps))
     t.add_row("collisions", str(result.collisions))
+    # metres here for people; RunResult.distance (JSON, CSV) is in mm (docs/outputs.md)
     t.add_row("distance travelled", f"{result.distance / 1000:.2f} m")
     t.add_row("battery min / mean / final",
               f"{result.to_dict()['battery_min'] or 0:.0f} / {result.battery_mean:.0f} / "

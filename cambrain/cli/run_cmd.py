@@ -27,7 +27,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                               "to FILE.rrd (default: runs/<scenario>-seed<N>.rrd)")
     logging.add_argument("--no-rerun", action="store_true", help="do not log to rerun")
     p.add_argument("--plot", metavar="PNG", help="save the trajectory and selection plots")
-    p.add_argument("--json", action="store_true", help="print the RunResult as JSON")
+    p.add_argument("--json", action="store_true",
+                   help="print the RunResult as JSON (distance in mm; the table shows m; "
+                        "docs/outputs.md defines every field)")
     p.set_defaults(func=run)
 
 

@@ -10,7 +10,8 @@ of knowing the robot:
   A reading maps directly onto ``gymnasium.spaces.Box(low, high, shape, dtype)``.
 - ``action``: the wheel-speed limits (:class:`Action`), ``Box(-max_speed, max_speed, (2,))``.
 - ``facts``: the keys of ``Percept.info`` (:class:`Fact`: unit and meaning); a fact may feed
-  a run metric (``counts = "collisions"``: the run counts the steps where it turns on).
+  run metrics (``counts = "collisions"``: the run counts the episodes in which it is on;
+  ``steps = "charging_steps"``: the run counts the steps in which it is on).
 - ``geometry``: the keys of ``geometry()`` with their meaning (:class:`GeometryKey`).
 
 The battery is not a reading: energy belongs to the core (the scenario's ``[robot.battery]``,
@@ -117,14 +118,21 @@ class Action:
 class Fact:
     """A key of ``Percept.info``: a float, with its unit and meaning.
 
-    ``counts``: the name of a ``RunResult`` counter that counts the steps where this fact
-    turns on (from <= 0 to > 0), e.g. ``"collisions"`` for ``collided``; None for none.
+    ``counts``: the name of a ``RunResult`` counter that counts the episodes in which this
+    fact is on (> 0), e.g. ``"collisions"`` for ``collided``; None for none. An episode is a
+    stretch of consecutive steps in which this fact is on, or, with ``within``, in which
+    the fact named ``within`` is on (``recharged`` within ``in_recharge_area``: a visit to
+    the charger counts once however often it charged during the visit).
+    ``steps``: the name of a ``RunResult`` counter that counts the steps in which this fact
+    is on (``charging_steps`` for ``recharged``); None for none.
     """
 
     name: str
     unit: str = ""
     meaning: str = ""
     counts: str | None = None
+    steps: str | None = None
+    within: str | None = None
 
 
 @attrs.frozen

@@ -154,6 +154,7 @@ class RunResult:
     selections: dict[str, int] = attrs.field(factory=dict)
     collisions: int = 0
     recharges: int = 0
+    charging_steps: int = 0
     distance: float = 0.0
     battery_min: float = math.inf
     battery_mean: float = 0.0

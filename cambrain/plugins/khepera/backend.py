@@ -53,7 +53,8 @@ class KheperaBackend:
         self._recharge = arena.regions.get(robot.battery.region)
         self._cmd = np.zeros((1, 2))
         self._battery_max = robot.battery.max
-        self._spec = khepera_spec(arena.regions, self.max_speed, self.batch.sensing.ir_range)
+        self._spec = khepera_spec(arena.regions, self.max_speed, self.batch.sensing.ir_range,
+                                  recharge_region=robot.battery.region)
 
     def spec(self) -> BackendSpec:
         """Readings ``ir`` and ``light`` (8 each), wheel speeds within +-max_speed, the facts

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from cambrain.core.metrics import recharged_fact
 from cambrain.core.spec import STANDARD_GEOMETRY, Action, BackendSpec, Fact, GeometryKey, Reading
 
 from .ir_models import KHEPERA_RANGE_MM
@@ -36,14 +37,17 @@ def light_reading() -> Reading:
 READINGS = (ir_reading(), light_reading())
 
 
-def facts(regions: Iterable[str] = ()) -> tuple[Fact, ...]:
-    """The ``info`` keys of the simulated Khepera, ``in_<region>`` for each arena region."""
+def facts(regions: Iterable[str] = (), recharge_region: str | None = None
+          ) -> tuple[Fact, ...]:
+    """The ``info`` keys of the simulated Khepera, ``in_<region>`` for each arena region;
+    ``recharged`` counts visits to ``recharge_region`` (see ``cambrain.core.metrics``)."""
+    regions = tuple(regions)
+    within = f"in_{recharge_region}" if recharge_region in regions else None
     return (
         Fact("collided", "flag", "1 while the body touches a wall or obstacle, else 0",
              counts="collisions"),
         Fact("distance_to_light", "mm", "to the nearest lamp (1e9 if there is none)"),
-        Fact("recharged", "battery", "battery added this step (stopped in the recharge "
-             "region)", counts="recharges"),
+        recharged_fact("battery added this step (stopped in the recharge region)", within),
         Fact("speed_left", "mm/s", "left wheel speed actually driven (after clamp, noise)"),
         Fact("speed_right", "mm/s", "right wheel speed actually driven"),
         *(Fact(f"in_{name}", "flag", f"1 while the robot's centre is inside region '{name}'")
@@ -71,8 +75,11 @@ GEOMETRY = (
 
 def khepera_spec(regions: Iterable[str] = (), max_speed: float = MAX_SPEED,
                  ir_reach: float = IR_REACH,
-                 facts_: tuple[Fact, ...] | None = None) -> BackendSpec:
-    """The spec of a Khepera with these arena regions, speed limit and IR reach."""
+                 facts_: tuple[Fact, ...] | None = None,
+                 recharge_region: str | None = None) -> BackendSpec:
+    """The spec of a Khepera with these arena regions (the battery's ``recharge_region``
+    among them), speed limit and IR reach."""
     return BackendSpec(readings=(ir_reading(ir_reach), light_reading()),
                        action=Action(max_speed),
-                       facts=facts(regions) if facts_ is None else facts_, geometry=GEOMETRY)
+                       facts=facts(regions, recharge_region) if facts_ is None else facts_,
+                       geometry=GEOMETRY)

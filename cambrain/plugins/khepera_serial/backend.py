@@ -43,6 +43,7 @@ import serial
 
 from cambrain.core.arena import Arena, RobotSpec
 from cambrain.core.battery import Battery
+from cambrain.core.metrics import recharged_fact
 from cambrain.core.spec import Action, BackendSpec, Fact, GeometryKey, Reading
 from cambrain.core.types import MotorCommand, Percept, Pose
 
@@ -201,8 +202,8 @@ class KheperaSerialBackend:
             action=Action(self.max_speed),
             facts=(Fact("distance_to_light", "mm", "to the nearest lamp, from the pose or "
                         "the light readings (see facts.py)"),
-                   Fact("recharged", "battery", "battery added this step (the step model)",
-                        counts="recharges"),
+                   recharged_fact("battery added this step (the step model)",
+                                  self._region_key if self._region_key in regions else None),
                    Fact("speed_left", "mm/s", "left wheel speed commanded (whole units)"),
                    Fact("speed_right", "mm/s", "right wheel speed commanded (whole units)"),
                    Fact("late", "flag", "1 when this step could not keep the control period"),

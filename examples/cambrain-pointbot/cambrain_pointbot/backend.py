@@ -28,6 +28,7 @@ from cambrain.core import (
     RobotSpec,
 )
 from cambrain.core.battery import Battery, stopped
+from cambrain.core.metrics import recharged_fact
 
 from .rays import cast, clearance, discs, segments
 
@@ -55,6 +56,8 @@ class PointBot:
         self._angles = np.linspace(-math.pi, math.pi, RAYS, endpoint=False)
         self._segments, self._discs = segments(arena), discs(arena)
         self._regions = list(arena.regions.items())
+        charger = robot.battery.region
+        within = f"in_{charger}" if charger in arena.regions else None
         self._spec = BackendSpec(
             readings=(Reading(
                 "range", (RAYS,), 0.0, self.reach, dtype="float64", unit="mm", salient="low",
@@ -65,7 +68,7 @@ class PointBot:
             action=Action(self.max_speed),
             facts=(Fact("bumped", "flag", "1 when this step's move was blocked",
                         counts="collisions"),
-                   Fact("recharged", "battery", "battery added this step", counts="recharges"),
+                   recharged_fact("battery added this step", within),
                    *(Fact(f"in_{name}", "flag", f"1 while the centre is in region '{name}'")
                      for name, _ in self._regions)),
             geometry=(GeometryKey("robot_radius", "radius of the disc, mm"),
