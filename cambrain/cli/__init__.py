@@ -22,9 +22,9 @@ from typing import Any, NoReturn
 from cambrain.core import CambrainError
 from cambrain.core.run import Terminated, request_stop
 
-from . import check_cmd, emulate_cmd, evolve_cmd, plugins_cmd, run_cmd, sweep_cmd
+from . import check_cmd, emulate_cmd, evolve_cmd, plugins_cmd, report_cmd, run_cmd, sweep_cmd
 
-COMMANDS = [run_cmd, check_cmd, evolve_cmd, sweep_cmd, plugins_cmd, emulate_cmd]
+COMMANDS = [run_cmd, check_cmd, evolve_cmd, sweep_cmd, plugins_cmd, emulate_cmd, report_cmd]
 
 #: Exit status for a command stopped by SIGINT (Ctrl-C) or SIGTERM: 128 + signal number.
 EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
