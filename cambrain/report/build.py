@@ -131,10 +131,9 @@ def build_report(spec: ReportSpec, folder: Path, out: Path,
 
 
 def _rel(path: Path) -> str:
-    try:
-        return os.path.relpath(path)
-    except ValueError:
-        return str(path)
+    """``path`` relative to the current folder if it is inside it, else absolute."""
+    rel = os.path.relpath(path.resolve())
+    return str(path.resolve()) if rel.startswith("..") else rel
 
 
 class _Markdown:
@@ -304,12 +303,9 @@ def _agreement_section(spec: ReportSpec, res: Results, md: _Markdown,
         s = res.survival(spec.survival_id(cond)) if cond in spec.conditions else None
         if s is None or paper_steps is None:
             continue
-        _, lo, hi = s.median()
-        inside = (lo or 0) <= paper_steps <= (hi if hi is not None else float("inf"))
         lines.append(f"| survival in the simple environment, battery 2500 "
                      f"({spec.conditions[cond]}) | one run: {paper_steps:,} steps | median "
-                     f"{median_text(s)} | {_verdict(inside)} (the paper's run "
-                     f"{'is' if inside else 'is not'} inside the median's interval) |")
+                     f"{median_text(s)} | {_paper_run(s, paper_steps)} |")
     for cond, need in (("simple", 95), ("noisy", 95), ("chaotic", 75)):
         s = res.survival(spec.survival_id(cond)) if cond in spec.conditions else None
         if s is None:
@@ -329,12 +325,17 @@ def _agreement_section(spec: ReportSpec, res: Results, md: _Markdown,
         others = [(n, s) for n, s in others if s is not None]
         if not others:
             continue
-        beaten = [n for n, s in others if _outlives(masm, s)]
-        lost = [n for n, _ in others if n not in beaten]
+        verdicts = {n: _outlives(masm, s) for n, s in others}
+        beaten = [n for n, v in verdicts.items() if v is True]
+        worse = [n for n, v in verdicts.items() if v is False]
+        tied = [n for n, v in verdicts.items() if v is None]
+        notes = "; ".join(x for x in (f"outlived by {', '.join(worse)}" if worse else "",
+                                      f"not distinguishable from {', '.join(tied)}" if tied
+                                      else "") if x)
         lines.append(f"| *target*: MASM outlives each module alone and random ({cond}) | "
-                     f"all of {len(others)} | outlives {len(beaten)}"
-                     f"{' (not: ' + ', '.join(lost) + ')' if lost else ''} | "
-                     f"{'met' if not lost else 'missed'} |")
+                     f"all of {len(others)} | outlives {len(beaten)} of {len(others)}"
+                     f"{' (' + notes + ')' if notes else ''} | "
+                     f"{'met' if len(beaten) == len(others) else 'missed'} |")
     for cond, c in curves.items():
         pool = c.pooled(0.5)
         lo, hi = pool["low_exec"], pool["high_exec"]
@@ -361,13 +362,36 @@ def _ci(kn: tuple[int, int]) -> tuple[float, float]:
     return binomial_ci(*kn)
 
 
-def _outlives(a: Survival, b: Survival) -> bool:
-    """``a`` lives longer: more alive at the end, or (all dead in both) a later median."""
-    if a.alive_ci[0] > b.alive_ci[1]:
+def _paper_run(s: Survival, paper_steps: int) -> str:
+    """Is the paper's single run a plausible draw from this cell's survival?"""
+    m, lo, hi = s.median()
+    if m is None and s.max_steps <= paper_steps:
+        return "n/a (the step budget ends before the paper's run did)"
+    if m is None:
+        return (f"does not agree: more than half the runs outlive the budget "
+                f"({s.max_steps:,} steps), the paper's run died at {paper_steps:,}")
+    inside = (lo or 0) <= paper_steps <= (hi if hi is not None else float("inf"))
+    return ("agrees (the paper's run is inside the median's interval)" if inside else
+            "does not agree (the paper's run is outside the median's interval)")
+
+
+def _outlives(a: Survival, b: Survival) -> bool | None:
+    """True if ``a`` lives longer than ``b``, False if shorter, None if the numbers do not
+    tell: first the share alive at the end (disjoint Wilson intervals), then, if both
+    medians are reached, disjoint median intervals."""
+    (alo, ahi), (blo, bhi) = a.alive_ci, b.alive_ci
+    if alo > bhi:
         return True
-    ma, mb = a.median()[0], b.median()[0]
-    return (ma is None and mb is not None) or (ma is not None and mb is not None and ma > mb
-                                               and a.alive_share >= b.alive_share)
+    if ahi < blo:
+        return False
+    (ma, la, ua), (mb, lb, ub) = a.median(), b.median()
+    if ma is None or mb is None:
+        return None
+    if la is not None and ub is not None and la > ub:
+        return True
+    if lb is not None and ua is not None and lb > ua:
+        return False
+    return None
 
 
 def _knife_edge(spec: ReportSpec, res: Results) -> tuple[bool, str] | None:
@@ -393,10 +417,24 @@ def _cost_section(spec: ReportSpec, res: Results, md: _Markdown) -> None:
     metas += [m for m in (res.detail(c) for c in spec.detail.conditions) if m]
     if not metas:
         return
-    cpu = sum(m.get("cpu_seconds", 0.0) for m in metas)
-    runs = sum(m.get("runs", 0) if isinstance(m.get("runs"), int) else len(m["runs"])
-               for m in metas)
+    lines = ["| result | runs | steps run | CPU s | CPU s per 1,000 steps |",
+             "|---|---|---|---|---|"]
+    cpu = steps = runs = 0.0
+    for m in metas:
+        n, k = _run_steps(res, m)
+        c = m.get("cpu_seconds", 0.0)
+        cpu, steps, runs = cpu + c, steps + k, runs + n
+        lines.append(f"| `{m['id']}` | {n} | {k:,} | {c:,.1f} | "
+                     f"{1000 * c / k if k else float('nan'):.2f} |")
     md.add("## Cost")
-    md.add(f"{len(metas)} result files, {runs:,} runs, {cpu:,.0f} CPU seconds "
-           f"({cpu / max(len(metas), 1):,.0f} per cell on average).")
+    md.add(f"{len(metas)} result files, {runs:,.0f} runs, {steps:,.0f} steps, {cpu:,.0f} CPU "
+           f"seconds (this process and its children, as the run phase measured them).")
+    md.add("\n".join(lines))
 
+
+def _run_steps(res: Results, meta: dict[str, Any]) -> tuple[int, int]:
+    """(runs, steps simulated) of a result file."""
+    if isinstance(meta.get("runs"), list):  # a detail file lists its runs
+        return len(meta["runs"]), sum(r["steps"] for r in meta["runs"])
+    rows = res.rows(meta["id"]) or []
+    return len(rows), sum(r.get("steps") or 0 for r in rows)
