@@ -60,8 +60,7 @@ def run(args: argparse.Namespace) -> int:
         if not results.is_dir():
             raise CambrainError(f"--results {results}: no such folder; run "
                                 f"'cambrain report run' first")
-        full = args.seeds is None and args.steps is None
-        out = Path(args.out) if args.out else (Path("docs/results.md") if full
+        out = Path(args.out) if args.out else (Path("docs/results.md") if spec.full
                                                else results / "results.md")
         build_report(spec, results, out, say=say)
     return 0

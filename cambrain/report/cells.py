@@ -50,6 +50,7 @@ class ReportSpec:
     path: Path
     seeds: int
     steps: int
+    full: bool  # seeds and steps are the spec's [defaults] (the report, not a quick look)
     conditions: Mapping[str, str]   # name -> label
     modules: tuple[str, ...]
     arbiters: tuple[str, ...]
@@ -104,8 +105,9 @@ def load_spec(path: str | Path = SPEC, seeds: int | None = None,
     except tomllib.TOMLDecodeError as exc:
         raise CambrainError(f"{path}: not valid TOML: {exc}") from None
     defaults = doc.get("defaults", {})
-    seeds = int(defaults.get("seeds", 100) if seeds is None else seeds)
-    steps = int(defaults.get("steps", 20000) if steps is None else steps)
+    default = int(defaults.get("seeds", 100)), int(defaults.get("steps", 20000))
+    seeds = default[0] if seeds is None else int(seeds)
+    steps = default[1] if steps is None else int(steps)
     if not 1 <= seeds <= 10_000 or not 1 <= steps <= 10_000_000:
         raise CambrainError(f"seeds must be 1..10000 and steps 1..10,000,000, got {seeds} "
                             f"and {steps}")
@@ -162,7 +164,8 @@ def load_spec(path: str | Path = SPEC, seeds: int | None = None,
     if len(set(ids)) != len(ids):
         raise CambrainError(f"{path}: two cells have one name; rename a condition, module "
                             f"type or arbiter")
-    return ReportSpec(path, seeds, steps, {k: v.get("label", k) for k, v in conditions.items()},
+    labels = {k: v.get("label", k) for k, v in conditions.items()}
+    return ReportSpec(path, seeds, steps, (seeds, steps) == default, labels,
                       tuple(modules), tuple(arbiters), tuple(alone), sens_cond, params,
                       factors, detail, doc.get("paper", {}), tuple(cells))
 

@@ -41,7 +41,8 @@ def seeds_of(spec: ReportSpec) -> range:
     return range(1, spec.seeds + 1)
 
 
-def _settings(spec: ReportSpec, scenario: str, sets: tuple[str, ...]) -> dict[str, Any]:
+def settings_of(spec: ReportSpec, scenario: str, sets: tuple[str, ...]) -> dict[str, Any]:
+    """What a cell's ``.json`` must record for its results to count as this cell's."""
     return {"scenario": scenario, "sets": list(sets), "seeds": [1, spec.seeds],
             "steps": spec.steps}
 
@@ -74,7 +75,7 @@ def run_cells(spec: ReportSpec, results: Path, workers: int | None = None,
     results.mkdir(parents=True, exist_ok=True)
     ran = skipped = 0
     for cell in spec.cells:
-        settings = _settings(spec, cell.scenario, cell.sets)
+        settings = settings_of(spec, cell.scenario, cell.sets)
         meta = results / f"{cell.id}.json"
         if is_done(meta, settings):
             skipped += 1
@@ -113,7 +114,7 @@ def run_detail(spec: ReportSpec, cell: Cell, condition: str, results: Path,
                workers: int | None, say: Callable[[str], None] = print) -> bool:
     """The per-step statistics of ``cell`` (every seed) and the trajectory of one seed;
     False if they are done already."""
-    settings = {**_settings(spec, cell.scenario, cell.sets),
+    settings = {**settings_of(spec, cell.scenario, cell.sets),
                 "detail": [spec.detail.behaviour, spec.detail.rival, spec.detail.battery_bins,
                            spec.detail.trajectory_seed]}
     meta = results / f"{condition}.detail.json"
