@@ -54,6 +54,7 @@ def report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
     spec_file = tmp / "results.toml"
     spec_file.write_text(SPEC.format(root=ROOT))
+    (tmp / "discussion.md").write_text("<!-- a note to editors -->\nThe lamp is far.\n")
     spec = load_spec(spec_file)
     results = tmp / "results"
     said: list[str] = []
@@ -84,6 +85,15 @@ def test_the_survival_table_says_what_the_rows_say(report):
         assert cells[6].startswith(f"{alive}/3 ")
         if deaths >= 2:  # the median is the second death
             assert cells[5].startswith(f"{sorted(r['steps'] for r in rows)[1]:,}")
+
+
+def test_the_hand_written_part_follows_the_generated_verdicts(report):
+    text = report[2].read_text()
+    verdicts = text.index("| claim | paper / target | here | verdict |")
+    assert text.index("The lamp is far.") > verdicts
+    assert "a note to editors" not in text
+    assert "| survival in the simple environment, battery 2500 (simple, short battery) | " \
+           "one run: 4,942 steps |" in text
 
 
 def test_the_pictures_are_written_and_drawn(report):

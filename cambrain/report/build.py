@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,8 @@ from .run import is_done, settings_of
 from .summary import GoalCurve, Survival, goal_curve, survival
 from .sweep import read_rows
 
-HAND_WRITTEN = Path("reports/discussion.md")
+#: The hand-written part of the agreement table, beside the spec file.
+HAND_WRITTEN = "discussion.md"
 
 
 class Results:
@@ -212,7 +214,9 @@ def _goal_section(spec: ReportSpec, res: Results, md: _Markdown,
     md.add(f"MASM with the evolved modules, every seed, counted per step by an observer "
            f"(`cambrain/report/observe.py`): the battery level the decision was made at, in "
            f"{d.battery_bins} bins; which behaviours were executable (all preconditions "
-           f"true) and which was chosen.")
+           f"true) and which was chosen. The Wilson intervals treat the steps as independent; "
+           f"consecutive steps are not, so the intervals are too narrow, and a difference of "
+           f"a few points is not an effect.")
     names = list(next(iter(curves.values())).shares)
     head = "| condition | " + " | ".join(names) + " |\n|---|" + "---|" * len(names)
     lines = [head]
@@ -352,9 +356,11 @@ def _agreement_section(spec: ReportSpec, res: Results, md: _Markdown,
         lines.append(f"| MASM is robust around the paper's parameters | (implied) | {sens[1]} "
                      f"| {_verdict(sens[0])} |")
     md.add("\n".join(lines))
-    if HAND_WRITTEN.is_file():
-        md.add("### Why (written by hand)")
-        md.add(HAND_WRITTEN.read_text(encoding="utf-8"))
+    hand = spec.path.parent / HAND_WRITTEN
+    if hand.is_file():
+        md.add(f"### Why (written by hand, `{_rel(hand)}`)")
+        text = hand.read_text(encoding="utf-8")
+        md.add(re.sub(r"\A\s*<!--.*?-->\s*", "", text, flags=re.S))  # its note to editors
 
 
 def _ci(kn: tuple[int, int]) -> tuple[float, float]:

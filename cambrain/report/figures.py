@@ -66,8 +66,8 @@ def goal_figure(curves: Mapping[str, GoalCurve], behaviour: str, rival: str) -> 
             ps = np.array([p for _, p in keep])
             line, = ax.plot(xs, ps[:, 0], marker="o", ms=3, label=name)
             ax.fill_between(xs, ps[:, 1], ps[:, 2], color=line.get_color(), alpha=0.15, lw=0)
-    a.set_title(f"P({behaviour} chosen | executable)")
-    b.set_title(f"P({behaviour} chosen | it and {rival} executable)")
+    a.set_title(f"P({behaviour} chosen | executable)", fontsize=9)
+    b.set_title(f"P({behaviour} chosen | it and {rival} executable)", fontsize=9)
     for ax in (a, b):
         ax.set_xlabel("battery level (fraction of max)")
         ax.set_xlim(0, 1)
