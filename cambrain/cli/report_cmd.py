@@ -28,8 +28,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="results folder (default: runs/report/seeds<N>-steps<M>)")
     p.add_argument("--out", metavar="MD",
                    help="the markdown written by 'build' (default: docs/results.md for the "
-                        "spec's seeds and steps, else <results>/results.md); pictures go "
-                        "to results/ beside it")
+                        "spec's seeds and steps and every cell, else <results>/results.md); "
+                        "pictures go to results/ beside it")
     p.add_argument("--cells", metavar="ID,ID",
                    help="only these cells (comma-separated ids, e.g. simple.evolved.masm)")
     p.add_argument("--workers", type=int, metavar="N",
@@ -60,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
         if not results.is_dir():
             raise CambrainError(f"--results {results}: no such folder; run "
                                 f"'cambrain report run' first")
-        out = Path(args.out) if args.out else (Path("docs/results.md") if spec.full
+        whole = spec.full and not args.cells  # only the whole report replaces the docs'
+        out = Path(args.out) if args.out else (Path("docs/results.md") if whole
                                                else results / "results.md")
         build_report(spec, results, out, say=say)
     return 0
