@@ -106,10 +106,10 @@ def test_sensor_goal_and_backend_kinds_start_afresh(simple_raw):
 def test_a_value_of_the_wrong_type_names_the_parameter_the_value_and_the_type():
     e = build_error(PROGRAMMED, ['behaviors.going_straight.speed="fast"'])
     assert e.key == "behaviors.going_straight.speed"
-    assert e.detail == "speed must be a number, got 'fast'"
+    assert e.detail == "expected a number (-1000 <= value <= 1000), got string 'fast'"
     e = build_error(PROGRAMMED, ["behaviors.recharging_battery.until=[1, 2]"])
     assert e.key == "behaviors.recharging_battery.until"
-    assert e.detail == "until must be a number, got [1, 2]"
+    assert e.detail == "expected a number (0 < value <= 1), got list [1, 2]"
 
 
 def test_a_task_parameter_of_the_wrong_type():
@@ -117,18 +117,18 @@ def test_a_task_parameter_of_the_wrong_type():
     with pytest.raises(ScenarioError) as e:
         instantiate(factory, {"steps": "abc"}, "task")
     assert e.value.key == "task.steps"
-    assert e.value.detail == "steps must be an integer in 1..100,000, got 'abc'"
+    assert e.value.detail == "expected an integer (1 <= value <= 100000), got string 'abc'"
 
 
 def test_validator_messages_are_kept_under_the_parameters_key():
     e = build_error(PROGRAMMED, ["behaviors.recharging_battery.until=2"])
     assert e.key == "behaviors.recharging_battery.until"
-    assert e.detail == "until must be in (0, 1], got 2.0"
+    assert e.detail == "2 is out of range: expected 0 < value <= 1"
     factory = default_registry().factory("tasks", "avoid_obstacle")
     with pytest.raises(ScenarioError) as err:
         instantiate(factory, {"starts": 0, "steps": 10}, "task")
     assert err.value.key == "task.starts"
-    assert err.value.detail == "starts must be an integer in 1..1,000, got 0"
+    assert err.value.detail == "0 is out of range: expected 1 <= value <= 1000"
 
 
 # --- 3. an unknown key in a behaviour table ----------------------------------------------
@@ -147,9 +147,10 @@ def test_a_mistyped_behaviour_key_lists_the_scenario_formats_keys_too():
 
 def test_a_bad_noise_amplitude_names_its_key():
     e = build_error(PROGRAMMED, ["backend.noise={ir=2}"])
-    assert e.key == "backend.noise.ir" and "must be in [0, 1], got 2.0" in str(e)
+    assert e.key == "backend.noise.ir" and "2 is out of range: expected 0 <= value <= 1" in str(e)
     e = build_error(PROGRAMMED, ["backend.noise={sonar=0.1}"])
-    assert e.key == "backend.noise.sonar" and "unknown noise key 'sonar'" in str(e)
+    assert e.key == "backend.noise.sonar" and "unknown key 'sonar'" in str(e)
+    assert "allowed keys: ir, light, rotation, translation, wheels" in str(e)
 
 
 @pytest.mark.parametrize("at", [[320, 450], [990, 500]])  # in an obstacle; through a wall
@@ -162,7 +163,7 @@ def test_a_start_pose_the_robot_cannot_take_names_robot_start_at(at):
 @pytest.mark.parametrize("key, value, shown", [
     ("arena.size", "[1000]", "got list [1000]"),
     ("arena.obstacles", "[{box = [300, 400, 50]}]", "got list [300, 400, 50]"),
-    ("backend.noise", "[0.1]", "got [0.1]"),
+    ("backend.noise", "[0.1]", "expected a table, got list [0.1]"),
 ])
 def test_list_values_are_shown(key, value, shown):
     with pytest.raises(ScenarioError) as e:
@@ -221,12 +222,13 @@ def test_the_limit_is_the_backends_own():
 
 
 @pytest.mark.parametrize("override, key, fragment", [
-    ("sensors.in_recharge_area.region=3", "sensors.in_recharge_area.region", "3 is not a string"),
+    ("sensors.in_recharge_area.region=3", "sensors.in_recharge_area.region",
+     "expected a string, got integer 3"),
     ("sensors.near_recharge.value=abc", "sensors.near_recharge.value",
-     "value must be a number, got 'abc'"),
+     "expected a number (-1e+12 <= value <= 1e+12), got string 'abc'"),
     ("backend.dt=0.5", "backend.dt", "gets its dt from 'scenario.dt'"),
     ("behaviors.avoiding_obstacle.max_speed=abc", "behaviors.avoiding_obstacle.max_speed",
-     "must be a number > 0, got 'abc'"),
+     "expected a number (0 < value <= 1e+12), got string 'abc'"),
     ("behaviors.avoiding_obstacle.module=nope", "behaviors.avoiding_obstacle.module",
      "module 'nope' is neither a shipped module"),
 ])

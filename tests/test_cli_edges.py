@@ -54,5 +54,5 @@ def test_evolve_flags_are_checked_with_the_limits_they_have(tmp_path, capsys, mo
     assert "population must be in 2..10,000, got 1" in capsys.readouterr().err
     assert main(["evolve", "avoid_obstacle", "--population", "4", "--generations", "1",
                  "--param", "crossed=maybe"]) == 2
-    assert "evolve avoid_obstacle: --param crossed: must be true or false, got 'maybe'" \
+    assert "evolve avoid_obstacle: --param crossed: expected true or false, got string 'maybe'" \
         in capsys.readouterr().err

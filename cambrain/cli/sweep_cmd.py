@@ -33,7 +33,7 @@ from cambrain.core.atomic import atomic_open
 from cambrain.core.executors import DASK_LOST_AFTER, InlineExecutor, make_executor
 from cambrain.core.limits import InputRefused, check_text_depth
 from cambrain.core.run import Terminated
-from cambrain.core.tables import show
+from cambrain.core.validation import show
 
 from .output import check_writable, console, err_console, print_json
 

@@ -11,6 +11,7 @@ import attrs
 import numpy as np
 
 from .arena import Arena, RobotSpec
+from .errors import ParameterError
 from .spec import BackendSpec, Reading
 from .types import Decision, MotorCommand, Percept, Situation
 
@@ -89,8 +90,9 @@ class BuildContext:
         for name in names:
             value = getattr(component, name)
             if abs(value) > self.max_speed:
-                raise ValueError(f"{name} {value} mm/s is beyond the robot's "
-                                 f"+-{self.max_speed} mm/s (the backend's max_speed)")
+                raise ParameterError(f"{name} {value} mm/s is beyond the robot's "
+                                     f"+-{self.max_speed} mm/s (the backend's max_speed)",
+                                     key=name)
 
 
 @runtime_checkable

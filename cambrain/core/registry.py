@@ -30,10 +30,12 @@ from typing import Any
 
 import attrs
 import pluggy
+from pydantic import BaseModel
 
 from . import hookspecs
 from .errors import PluginError
-from .tables import show
+from .params import schema_for
+from .validation import show
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
     "cambrain.plugins.propositions",
@@ -46,6 +48,9 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "cambrain.plugins.rerun",
 )
 ENTRY_POINT_GROUP = "cambrain"
+#: What the core gives every backend factory besides its table's parameters (not parameters
+#: of the kind's schema), and the scenario keys they come from.
+BACKEND_INPUTS = {"arena": "arena", "robot": "robot", "dt": "scenario.dt"}
 CATEGORIES = tuple(hookspecs.REGISTRATION_HOOKS.values())
 HOOK_NAMES = tuple(sorted(n for n in dir(hookspecs) if n.startswith("cambrain_")))
 _MESSAGE_CHARS = 240  # a failure is one line; a longer exception text is cut
@@ -58,6 +63,13 @@ class KindInfo:
     category: str
     factory: Callable[..., Any]
     plugin: str
+    params: type[BaseModel] | None = None  # the schema given to register(), if any
+
+    @property
+    def schema(self) -> type[BaseModel]:
+        """The kind's parameter schema: declared, else derived (:func:`.params.schema_for`)."""
+        hidden = BACKEND_INPUTS if self.category == "backends" else ()
+        return schema_for(self.factory, self.params, hidden)
 
 
 @attrs.frozen
@@ -120,7 +132,7 @@ class _Loaded:
     distribution: str | None
     version: str | None
     builtin: bool
-    registrations: list[tuple[str, str, Callable[..., Any]]]
+    registrations: list[tuple[str, str, Callable[..., Any], type[BaseModel] | None]]
 
     @property
     def label(self) -> str:
@@ -218,7 +230,7 @@ class Registry:
         problem = self._validate(plugin, builtin)
         if problem is None:
             problem = self._register(plugin, name)
-        registrations: list[tuple[str, str, Callable[..., Any]]] = []
+        registrations: list[tuple[str, str, Callable[..., Any], Any]] = []
         if problem is None:
             problem = self._call_registration_hooks(plugin, registrations)
             if problem is not None:
@@ -283,7 +295,7 @@ class Registry:
         return None
 
     def _call_registration_hooks(self, plugin: object,
-                                 out: list[tuple[str, str, Callable[..., Any]]]) -> str | None:
+                                 out: list[tuple[str, str, Callable[..., Any], Any]]) -> str | None:
         for hook_name, category in hookspecs.REGISTRATION_HOOKS.items():
             for impl in getattr(self.pm.hook, hook_name).get_hookimpls():
                 if impl.plugin is not plugin:
@@ -302,20 +314,20 @@ class Registry:
 
     def _index(self) -> None:
         """Kinds and conflicts from every loaded plugin's registrations (order-free)."""
-        by_kind: dict[tuple[str, str], list[tuple[str, Callable[..., Any]]]] = {}
+        by_kind: dict[tuple[str, str], list[tuple[str, Callable[..., Any], Any]]] = {}
         for loaded in self._loaded.values():
-            for category, kind, factory in loaded.registrations:
+            for category, kind, factory, params in loaded.registrations:
                 entries = by_kind.setdefault((category, kind), [])
-                if not any(p == loaded.name and f is factory for p, f in entries):
-                    entries.append((loaded.name, factory))
+                if not any(p == loaded.name and f is factory for p, f, _ in entries):
+                    entries.append((loaded.name, factory, params))
         self.kinds = {c: {} for c in CATEGORIES}
         self.conflicts = []
         for (category, kind), entries in by_kind.items():
             if len(entries) == 1:
-                plugin, factory = entries[0]
-                self.kinds[category][kind] = KindInfo(kind, category, factory, plugin)
+                plugin, factory, params = entries[0]
+                self.kinds[category][kind] = KindInfo(kind, category, factory, plugin, params)
             else:
-                loaded = [self._loaded[p] for p, _ in entries]
+                loaded = [self._loaded[p] for p, _, _ in entries]
                 dists = dict.fromkeys(p.distribution for p in loaded
                                       if p.distribution and not p.builtin)
                 self.conflicts.append(Conflict(category, kind, tuple(p.name for p in loaded),
@@ -350,6 +362,11 @@ class Registry:
             raise PluginError(problem)
         return self.kinds[category][kind].factory
 
+    def schema(self, category: str, kind: str) -> type[BaseModel]:
+        """The parameter schema of a usable kind (PluginError for any other)."""
+        self.factory(category, kind)
+        return self.kinds[category][kind].schema
+
     def known(self, category: str) -> list[str]:
         """The usable kinds of a category (a kind in conflict is not usable)."""
         return sorted(self.kinds.get(category, {}))
@@ -366,7 +383,7 @@ class Registry:
             loaded = self._loaded[name]
             hooks = tuple(sorted(h.name for h in self.pm.get_hookcallers(loaded.plugin) or []))
             kinds: dict[str, list[str]] = {}
-            for category, kind, _ in loaded.registrations:
+            for category, kind, _, _ in loaded.registrations:
                 if kind not in kinds.setdefault(category, []):
                     kinds[category].append(kind)
             infos.append(PluginInfo(name, loaded.distribution, loaded.version, hooks,
@@ -380,13 +397,15 @@ class Registry:
 
 # -- helpers ---------------------------------------------------------------------------
 
-def _registrar(category: str, out: list[tuple[str, str, Callable[..., Any]]]
+def _registrar(category: str, out: list[tuple[str, str, Callable[..., Any], Any]]
                ) -> tuple[Callable[..., None], Callable[[], None]]:
-    """The ``register(kind, factory)`` a hook receives, and a function that closes it
-    (a plugin that keeps ``register`` and calls it later is refused, not obeyed)."""
+    """The ``register(kind, factory, params=None)`` a hook receives, and a function that
+    closes it (a plugin that keeps ``register`` and calls it later is refused, not obeyed).
+    ``params`` is the kind's parameter schema, a pydantic model (``docs/plugins.md``)."""
     is_open = [True]
 
-    def register(kind: str, factory: Callable[..., Any]) -> None:
+    def register(kind: str, factory: Callable[..., Any],
+                 params: type[BaseModel] | None = None) -> None:
         if not is_open[0]:
             raise PluginError(f"register({kind!r}, ...) called after the hook returned")
         if not isinstance(kind, str) or not kind.strip():
@@ -394,7 +413,11 @@ def _registrar(category: str, out: list[tuple[str, str, Callable[..., Any]]]
         if not callable(factory):
             raise PluginError(f"register({kind!r}, {type(factory).__name__}): the factory "
                               f"is not callable")
-        out.append((category, kind, factory))
+        if params is not None and not (isinstance(params, type)
+                                       and issubclass(params, BaseModel)):
+            raise PluginError(f"register({kind!r}, ..., params={params!r}): params is a "
+                              "pydantic model class (a cambrain.core.Params subclass)")
+        out.append((category, kind, factory, params))
 
     register.__qualname__ = "register"  # TypeErrors then read "register() missing ..."
 

@@ -15,7 +15,7 @@ from .errors import CambrainError, ScenarioError
 from .factories import instantiate
 from .interfaces import Arbiter, Backend, Behavior, BuildContext, Closable, Module, Preparable
 from .metrics import RunMetrics
-from .registry import Registry, default_registry
+from .registry import BACKEND_INPUTS, Registry, default_registry
 from .scenario import MAX_STEPS_LIMIT, Scenario, check_kinds, non_parameter_keys
 from .spec import BackendSpec
 from .types import Decision, MotorCommand, Percept, RunResult, Situation, StepRecord
@@ -286,8 +286,6 @@ def _observe(hooks: _Hooks, name: str, step: int, **kwargs: Any) -> None:
         raise StepFailure("an observer", max(step, 0), f"{type(exc).__name__}: {exc}") from exc
 
 
-#: What the core gives every backend besides its table's parameters, and where it comes from.
-BACKEND_INPUTS = {"arena": "arena", "robot": "robot", "dt": "scenario.dt"}
 
 
 def backend_spec(backend: Any, kind: str, key: str) -> BackendSpec:
@@ -322,7 +320,8 @@ def _build(scenario: Scenario, registry: Registry, max_steps: int | None) -> Run
         params = {**spec.params, **(extra or {})}
         return instantiate(registry.factory(category, spec.kind), params, spec.key, ctx,
                            outer=BACKEND_INPUTS if extra else None,
-                           format_keys=non_parameter_keys(spec.key)[1:])
+                           format_keys=non_parameter_keys(spec.key)[1:],
+                           schema=registry.schema(category, spec.kind))
 
     for name, where in BACKEND_INPUTS.items():  # the core passes these; a copy would be lost
         if name in scenario.backend.params:

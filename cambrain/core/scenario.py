@@ -8,43 +8,49 @@ import sys
 import tomllib
 from collections.abc import Callable, Container, Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import attrs
+from pydantic import TypeAdapter, ValidationError
 
-from .arena import Arena, BatterySpec, Box, Circle, Lamp, RobotSpec, Shape
-from .errors import ScenarioError
+from .arena import Arena, BatterySpec, Box, Circle, Lamp, RobotSpec
+from .errors import ScenarioError, raise_all
 from .limits import (
-    ARENA_SIZE,
     COMPONENT_NAME,
     COMPONENT_NAME_RULE,
-    DT,
     FILE_NAME,
     FILE_NAME_RULE,
-    HEADING,
-    MAX_BATTERY,
     MAX_DEPTH,
-    MAX_ENTRIES,
     MAX_FILE_BYTES,
-    MAX_GAIN,
-    MAX_PRIORITY,
+    MAX_PARAMETER,
     MAX_STEPS,
     MIN_SHAPE,
-    REACH,
     InputRefused,
     check_text_depth,
     decode_text,
     document_problem,
+    join_key,
     read_bounded,
+    walk,
 )
-from .tables import Table, check_numbers, describe, one_of, show
+from .scenario_model import (
+    CATEGORIES,
+    RESERVED_BEHAVIOR_KEYS,
+    RESERVED_GOAL_KEYS,
+    ArenaTable,
+    BehaviorTable,
+    Component,
+    RobotTable,
+    ScenarioFile,
+    Shape,
+)
+from .validation import describe, problems, show, unknown_key
 
 MAX_STEPS_LIMIT = MAX_STEPS  # the name run.py imports
-#: Keys of a behaviour table that belong to the scenario format (the network's lists),
-#: not to the behaviour's module; every other key is a module parameter.
-RESERVED_BEHAVIOR_KEYS = ("kind", "preconditions", "add", "delete", "priority", "gain")
-#: Keys of a goal table that are not parameters of the goal kind.
-RESERVED_GOAL_KEYS = ("kind", "protected")
+__all__ = ["CATEGORIES", "RESERVED_BEHAVIOR_KEYS", "RESERVED_GOAL_KEYS", "BehaviorSpec",
+           "ComponentSpec", "GoalSpec", "Scenario", "apply_overrides", "check_kinds",
+           "check_parameters", "load_scenario", "parse_override", "parse_scenario",
+           "read_toml"]
 
 
 def non_parameter_keys(table_key: str) -> tuple[str, ...]:
@@ -118,11 +124,13 @@ def load_scenario(path: str | Path, overrides: Iterable[str] | Mapping[str, Any]
     raw = read_toml(path)
     try:
         raw = apply_overrides(raw, overrides or (), _registry_accepts(registry))
-        scenario = parse_scenario(raw, path=path)
+        scenario, errors = _parse(raw, path=path)
         if registry is not None:
-            check_kinds(scenario, registry)
+            errors += _component_problems(raw, registry)
+        raise_all(errors)
     except ScenarioError as exc:
         raise exc.located(file=str(path)) from None
+    assert scenario is not None
     return scenario
 
 
@@ -161,15 +169,10 @@ def _loads(text: str, file: str | None = None) -> dict:
         raise ScenarioError(f"TOML value error: {detail}", file=file) from None
 
 
-#: the registry category of each kind-carrying table of a scenario
-CATEGORIES = {"backend": "backends", "arbiter": "arbiters", "behaviors": "behaviors",
-              "sensors": "sensors", "goals": "goals"}
-
-
 def _registry_accepts(registry: Any) -> Callable[[str, Any], Container[str] | None]:
     """``accepts`` for :func:`apply_overrides` from a plugin registry (the default one if
     None): the parameters a kind's factory takes, everything for ``**kwargs``."""
-    from .factories import accepted_parameters
+    from .params import accepted
     from .registry import default_registry
 
     def accepts(table: str, kind: Any) -> Container[str] | None:
@@ -177,7 +180,7 @@ def _registry_accepts(registry: Any) -> Callable[[str, Any], Container[str] | No
         category = CATEGORIES.get(table.split(".")[0])
         if category is None or not isinstance(kind, str) or kind not in reg.known(category):
             return None
-        return accepted_parameters(reg.factory(category, kind))
+        return accepted(reg.schema(category, kind))
 
     return accepts
 
@@ -260,59 +263,236 @@ def apply_overrides(raw: dict[str, Any], overrides: Iterable[str] | Mapping[str,
     return raw
 
 
-def _box(value: Any, key: str) -> Box:
-    x, y, w, h = check_numbers(value, key, 4)
-    if w < MIN_SHAPE or h < MIN_SHAPE:
-        raise ScenarioError(f"box width and height must be >= {MIN_SHAPE:g} mm, got {value}",
-                            key=key)
-    return Box(x, y, w, h)
+def parse_scenario(raw: Mapping[str, Any], path: Path | None = None) -> Scenario:
+    """Validate a parsed scenario mapping against the scenario format
+    (:mod:`.scenario_model`, ``docs/scenarios``) and the relations between its keys.
+    Raises a ScenarioError; a :class:`ScenarioErrors` if the file has several problems."""
+    scenario, errors = _parse(raw, path)
+    raise_all(errors)
+    assert scenario is not None
+    return scenario
 
 
-def _circle(value: Any, key: str) -> Circle:
-    x, y, r = check_numbers(value, key, 3)
-    if r < MIN_SHAPE:
-        raise ScenarioError(f"circle radius must be >= {MIN_SHAPE:g} mm, got {r}", key=key)
-    return Circle(x, y, r)
+def _parse(raw: Mapping[str, Any], path: Path | None = None
+           ) -> tuple[Scenario | None, list[ScenarioError]]:
+    """The scenario (None if any table is bad) and every problem found, in the file's order:
+    each top-level table is validated on its own, so one bad table hides no other."""
+    problem = document_problem(raw)
+    if problem is not None:
+        return None, [ScenarioError(problem[1], key=problem[0] or None)]
+    if not isinstance(raw, Mapping):
+        return None, [ScenarioError(f"expected a table, got {describe(raw)}")]
+    errors: list[ScenarioError] = []
+    tables: dict[str, Any] = {}
+    for name, field in ScenarioFile.model_fields.items():
+        if name not in raw:
+            if field.is_required():
+                errors.append(ScenarioError("required key is missing", key=name))
+            else:
+                tables[name] = field.get_default()
+            continue
+        try:
+            tables[name] = _adapter(name).validate_python(raw[name])
+        except ValidationError as exc:
+            found = problems(exc, _annotation(name), name)
+            if name == "behaviors" and raw[name] == {}:
+                found = [ScenarioError("at least one behaviour is needed", key=name)]
+            errors += found
+    extra = [k for k in raw if k not in ScenarioFile.model_fields]
+    checks = _Checks(tables, errors)
+    checks.run()
+    for k in extra:
+        errors.append(ScenarioError(unknown_key(k, list(ScenarioFile.model_fields)),
+                                    key=join_key("", k)))
+    if errors:
+        return None, errors
+    return checks.scenario(raw, path), []
 
 
-SHAPES = {"box": _box, "circle": _circle}
+_ADAPTERS: dict[str, TypeAdapter[Any]] = {}
 
 
-def _shape(data: Any, key: str) -> Shape:
-    return one_of(Table(data, key), SHAPES)
+def _adapter(name: str) -> TypeAdapter[Any]:
+    if name not in _ADAPTERS:
+        _ADAPTERS[name] = TypeAdapter(_annotation(name))
+    return _ADAPTERS[name]
 
 
-def _inside(shape: Shape, key: str, width: float, height: float) -> None:
-    """A shape must lie inside the room (touching a wall is allowed)."""
-    if isinstance(shape, Box):
-        name, value = "box", [shape.x, shape.y, shape.width, shape.height]
-        x0, y0, x1, y1 = shape.x, shape.y, shape.x + shape.width, shape.y + shape.height
-    else:
-        name, value = "circle", [shape.x, shape.y, shape.radius]
-        x0, y0 = shape.x - shape.radius, shape.y - shape.radius
-        x1, y1 = shape.x + shape.radius, shape.y + shape.radius
-    if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
-        raise ScenarioError(f"{name} {_numbers_text(value)} reaches outside the arena "
-                            f"(it spans x {x0:g}..{x1:g}, y {y0:g}..{y1:g}; the arena is "
-                            f"x 0..{width:g}, y 0..{height:g})", key=f"{key}.{name}")
+def _annotation(name: str) -> Any:
+    """A top-level key's type, with its field's constraints (``max_length``...)."""
+    field = ScenarioFile.model_fields[name]
+    return Annotated[(field.annotation, *field.metadata)] if field.metadata else \
+        field.annotation
+
+
+class _Checks:
+    """What relates the keys of a scenario: shapes inside the room, references to defined
+    names, the battery's amounts. Each check runs when the tables it reads are valid."""
+
+    def __init__(self, tables: dict[str, Any], errors: list[ScenarioError]) -> None:
+        self.t, self.errors = tables, errors
+        self.arena: Arena | None = None
+        self.robot: RobotSpec | None = None
+
+    def error(self, message: str, key: str) -> None:
+        self.errors.append(ScenarioError(message, key=key))
+
+    def run(self) -> None:
+        t = self.t
+        for name in ("backend", "arbiter"):
+            if name in t:
+                self.plain(t[name], name)
+        if "arena" in t:
+            self.arena = self.room(t["arena"])
+        if "robot" in t and self.arena is not None:
+            self.robot = self.body(t["robot"], self.arena)
+        sensors, goals = t.get("sensors"), t.get("goals")
+        for table, entries in (("sensors", sensors), ("goals", goals)):
+            for n, c in (entries or {}).items():
+                self.plain(c, f"{table}.{n}")
+        if sensors is not None and goals is not None:
+            clash = sorted(set(sensors) & set(goals))
+            if clash:
+                self.error(f"'{clash[0]}' is both a sensor and a goal", f"goals.{clash[0]}")
+        for n, b in (t.get("behaviors") or {}).items():
+            self.plain(b, f"behaviors.{n}")
+            if sensors is not None and goals is not None:
+                self.lists(b, f"behaviors.{n}", sensors, goals)
+
+    def plain(self, table: Component, key: str) -> None:
+        """A component parameter: finite floats within +-MAX_PARAMETER, lists, tables."""
+        for k, v in (table.model_extra or {}).items():
+            for where, item, _ in walk(v, join_key(key, k)):
+                if isinstance(item, float) and abs(item) > MAX_PARAMETER:
+                    self.error(f"{item} is out of range: a parameter's number must lie "
+                               f"within +-{MAX_PARAMETER:g}", where)
+                    return
+
+    def shape(self, table: Shape, key: str) -> Shape | None:
+        given = [n for n in ("box", "circle") if getattr(table, n) is not None]
+        if len(given) != 1:
+            self.error("expected exactly one of: box, circle", key)
+            return None
+        if table.box is not None:
+            x, y, w, h = table.box
+            if w < MIN_SHAPE or h < MIN_SHAPE:
+                self.error(f"box width and height must be >= {MIN_SHAPE:g} mm, got "
+                           f"{_numbers_text(table.box)}", f"{key}.box")
+                return None
+            return Box(x, y, w, h)
+        x, y, r = table.circle
+        if r < MIN_SHAPE:
+            self.error(f"circle radius must be >= {MIN_SHAPE:g} mm, got {r:g}", f"{key}.circle")
+            return None
+        return Circle(x, y, r)
+
+    def inside(self, shape: Box | Circle, key: str, width: float, height: float) -> bool:
+        """A shape must lie inside the room (touching a wall is allowed)."""
+        if isinstance(shape, Box):
+            name, value = "box", [shape.x, shape.y, shape.width, shape.height]
+            x0, y0, x1, y1 = shape.x, shape.y, shape.x + shape.width, shape.y + shape.height
+        else:
+            name, value = "circle", [shape.x, shape.y, shape.radius]
+            x0, y0 = shape.x - shape.radius, shape.y - shape.radius
+            x1, y1 = shape.x + shape.radius, shape.y + shape.radius
+        if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
+            self.error(f"{name} {_numbers_text(value)} reaches outside the arena (it spans "
+                       f"x {x0:g}..{x1:g}, y {y0:g}..{y1:g}; the arena is x 0..{width:g}, "
+                       f"y 0..{height:g})", f"{key}.{name}")
+            return False
+        return True
+
+    def room(self, t: ArenaTable) -> Arena | None:
+        width, height = t.size
+        ok = True
+        obstacles = []
+        for i, table in enumerate(t.obstacles):
+            shape = self.shape(table, f"arena.obstacles[{i}]")
+            ok = ok and shape is not None and self.inside(shape, f"arena.obstacles[{i}]",
+                                                          width, height)
+            obstacles.append(shape)
+        lamps = []
+        for i, lamp in enumerate(t.lamps):
+            x, y = lamp.at
+            if not (0 <= x <= width and 0 <= y <= height):
+                self.error(f"lamp at [{x:g}, {y:g}] is outside the arena (x 0..{width:g}, "
+                           f"y 0..{height:g})", f"arena.lamps[{i}].at")
+                ok = False
+            lamps.append(Lamp(x, y, lamp.reach))
+        regions = {}
+        for name, table in t.regions.items():
+            key = join_key("arena.regions", name)
+            shape = self.shape(table, key)
+            ok = ok and shape is not None and self.inside(shape, key, width, height)
+            regions[name] = shape
+        return Arena(width, height, tuple(obstacles), tuple(lamps), regions) if ok else None
+
+    def body(self, t: RobotTable, arena: Arena) -> RobotSpec | None:
+        x, y = t.start.at
+        ok = True
+        for coord, value, size in (("x", x, arena.width), ("y", y, arena.height)):
+            if not 0 < value < size:
+                self.error(f"start {coord} = {value:g} is outside the arena (0..{size:g})",
+                           "robot.start.at")
+                ok = False
+                break
+        b = t.battery
+        maximum = b.max if b.max is not None else max(b.initial, 2500.0)
+        if b.initial > maximum:
+            self.error(f"initial battery {b.initial:g} is above max {maximum:g}",
+                       "robot.battery.initial")
+            ok = False
+        recharge = maximum if b.recharge_per_step is None else b.recharge_per_step
+        if recharge > 0 and b.region not in arena.regions:
+            known = ", ".join(arena.regions) or "none defined"
+            self.error(f"recharge region {show(b.region)} is not in arena.regions ({known})",
+                       "robot.battery.region")
+            ok = False
+        if not ok:
+            return None
+        battery = BatterySpec(initial=b.initial, max=maximum, cost_per_step=b.cost_per_step,
+                              recharge_per_step=recharge, region=b.region)
+        return RobotSpec(x, y, math.radians(t.start.heading), battery)
+
+    def lists(self, b: BehaviorTable, key: str, sensors: Mapping[str, Any],
+              goals: Mapping[str, Any]) -> None:
+        for field, allowed in (("preconditions", sensors), ("add", {**sensors, **goals}),
+                               ("delete", {**sensors, **goals})):
+            names = getattr(b, field)
+            if len(set(names)) != len(names):
+                self.error(f"names are repeated in {names}", f"{key}.{field}")
+                continue
+            for p in names:
+                if p not in allowed:
+                    what = "sensor" if field == "preconditions" else "sensor or goal"
+                    defined = ", ".join(allowed) or "none"
+                    self.error(f"{show(p)} is not a defined {what} (defined: {defined})",
+                               f"{key}.{field}")
+                    break
+
+    def scenario(self, raw: Mapping[str, Any], path: Path | None) -> Scenario:
+        t = self.t
+        meta = t["scenario"]
+        sensors = {n: _spec(c, f"sensors.{n}") for n, c in t["sensors"].items()}
+        goals = {n: GoalSpec(g.kind, g.protected, dict(g.model_extra or {}), key=f"goals.{n}")
+                 for n, g in t["goals"].items()}
+        behaviors = {n: BehaviorSpec(
+            name=n, kind=b.kind, preconditions=tuple(b.preconditions), add=tuple(b.add),
+            delete=tuple(b.delete), priority=b.priority, gain=b.gain,
+            params=dict(b.model_extra or {}), key=f"behaviors.{n}")
+            for n, b in t["behaviors"].items()}
+        assert self.arena is not None and self.robot is not None
+        return Scenario(meta.name, meta.seed, meta.max_steps, meta.dt,
+                        _spec(t["backend"], "backend"), self.arena, self.robot, sensors,
+                        goals, behaviors, _spec(t["arbiter"], "arbiter"), path, dict(raw))
+
+
+def _spec(table: Component, key: str) -> ComponentSpec:
+    return ComponentSpec(table.kind, dict(table.model_extra or {}), key=key)
 
 
 def _numbers_text(values: Iterable[float]) -> str:
     return f"[{', '.join(f'{v:g}' for v in values)}]"
-
-
-def _list_of_tables(table: Table, name: str) -> list[Table]:
-    value = table.raw(name, [])
-    if not isinstance(value, list):
-        raise ScenarioError(f"expected a list of tables, got {describe(value)}",
-                            key=table.key(name))
-    _count(value, table.key(name))
-    return [Table(v, f"{table.key(name)}[{i}]") for i, v in enumerate(value)]
-
-
-def _count(entries: Any, key: str) -> None:
-    if len(entries) > MAX_ENTRIES:
-        raise ScenarioError(f"{len(entries)} entries; the limit is {MAX_ENTRIES}", key=key)
 
 
 def check_name(name: str, key: str, *, file_name: bool = False) -> str:
@@ -326,145 +506,53 @@ def check_name(name: str, key: str, *, file_name: bool = False) -> str:
     return name
 
 
-def _names_of(table: Table) -> list[str]:
-    """The keys of a table of named components (sensors, goals, behaviours, regions)."""
-    _count(table.data, table.path)
-    for name in table.data:
-        check_name(name, table.key(name))
-    return list(table.data)
+def _components(raw: Mapping[str, Any]) -> list[tuple[str, str, Mapping[str, Any]]]:
+    """(category, key, table) of every component table of a document that has one."""
+    out = []
+    for name, category in CATEGORIES.items():
+        value = raw.get(name)
+        if not isinstance(value, Mapping):
+            continue
+        if name in ("backend", "arbiter"):
+            out.append((category, name, value))
+        else:
+            out += [(category, join_key(name, n), t) for n, t in value.items()
+                    if isinstance(t, Mapping)]
+    order = ["backends", "sensors", "goals", "behaviors", "arbiters"]  # as the file's tables
+    return sorted(out, key=lambda c: order.index(c[0]))
 
 
-def _parse_arena(t: Table) -> Arena:
-    width, height = t.numbers("size", 2, min=ARENA_SIZE[0], max=ARENA_SIZE[1])
-    obstacles = []
-    for ot in _list_of_tables(t, "obstacles"):
-        shape = one_of(ot, SHAPES)
-        _inside(shape, ot.path, width, height)
-        obstacles.append(shape)
-    lamps = []
-    for lt in _list_of_tables(t, "lamps"):
-        x, y = lt.numbers("at", 2)
-        if not (0 <= x <= width and 0 <= y <= height):
-            raise ScenarioError(f"lamp at [{x:g}, {y:g}] is outside the arena (x 0..{width:g}, "
-                                f"y 0..{height:g})", key=lt.key("at"))
-        reach = lt.number("reach", 250.0, min=REACH[0], max=REACH[1])
-        lt.finish()
-        lamps.append(Lamp(x, y, reach))
-    regions_t = t.table("regions", {})
-    regions = {}
-    for name in _names_of(regions_t):
-        shape = _shape(regions_t.raw(name), regions_t.key(name))
-        _inside(shape, regions_t.key(name), width, height)
-        regions[name] = shape
-    t.finish()
-    return Arena(width, height, tuple(obstacles), tuple(lamps), regions)
+def _component_problems(raw: Mapping[str, Any], registry: Any) -> list[ScenarioError]:
+    """Every component's kind must be usable, and its parameters valid for that kind's
+    schema; one error per problem, for every component whose ``kind`` is a string."""
+    from .params import check
+    from .registry import BACKEND_INPUTS
+
+    errors: list[ScenarioError] = []
+    for category, key, table in _components(raw):
+        kind = table.get("kind")
+        if not isinstance(kind, str):
+            continue  # the format's own check said so
+        problem = registry.unavailable(category, kind)
+        if problem is not None:
+            errors.append(ScenarioError(problem, key=f"{key}.kind"))
+            continue
+        reserved = non_parameter_keys(key)
+        params = {k: v for k, v in table.items() if k not in reserved}
+        if category == "backends":
+            for name in [n for n in BACKEND_INPUTS if n in params]:
+                errors.append(ScenarioError(f"the backend gets its {name} from "
+                                            f"'{BACKEND_INPUTS[name]}'; set it there",
+                                            key=f"{key}.{name}"))
+                del params[name]
+        errors += check(registry.schema(category, kind), params, key, reserved[1:])[1]
+    return errors
 
 
-def _parse_robot(t: Table, arena: Arena) -> RobotSpec:
-    start = t.table("start")
-    x, y = start.numbers("at", 2)
-    heading = start.number("heading", 0.0, min=HEADING[0], max=HEADING[1])
-    start.finish()
-    for coord, value, size in (("x", x, arena.width), ("y", y, arena.height)):
-        if not 0 < value < size:
-            raise ScenarioError(f"start {coord} = {value} is outside the arena (0..{size})",
-                                key=start.key("at"))
-    b = t.table("battery", {})
-    amount: dict[str, Any] = {"min": 0.0, "max": MAX_BATTERY}
-    initial = b.number("initial", 2500.0, min_exclusive=True, **amount)
-    maximum = b.number("max", max(initial, 2500.0), min_exclusive=True, **amount)
-    if initial > maximum:
-        raise ScenarioError(f"initial battery {initial} is above max {maximum}",
-                            key=b.key("initial"))
-    battery = BatterySpec(
-        initial=initial, max=maximum,
-        cost_per_step=b.number("cost_per_step", 1.0, **amount),
-        recharge_per_step=b.number("recharge_per_step", maximum, **amount),
-        region=b.string("region", "recharge_area"),
-    )
-    b.finish()
-    if battery.recharge_per_step > 0 and battery.region not in arena.regions:
-        known = ", ".join(arena.regions) or "none defined"
-        raise ScenarioError(f"recharge region {show(battery.region)} is not in arena.regions "
-                            f"({known})", key=b.key("region"))
-    t.finish()
-    return RobotSpec(x, y, math.radians(heading), battery)
-
-
-def _component(t: Table) -> ComponentSpec:
-    kind = t.string("kind")
-    return ComponentSpec(kind, t.rest(), key=t.path)
-
-
-def parse_scenario(raw: Mapping[str, Any], path: Path | None = None) -> Scenario:
-    """Validate a parsed scenario mapping (see ``docs/scenarios``), within the stated
-    limits of :mod:`.limits`."""
-    problem = document_problem(raw)
-    if problem is not None:
-        raise ScenarioError(problem[1], key=problem[0] or None)
-    root = Table(raw, "")
-    meta = root.table("scenario")
-    name = check_name(meta.string("name"), meta.key("name"), file_name=True)
-    seed = meta.number("seed", 0, integer=True, min=0, max=2**63 - 1)
-    max_steps = meta.number("max_steps", 20000, integer=True, min=1, max=MAX_STEPS)
-    dt = meta.number("dt", 0.1, min=DT[0], max=DT[1])
-    meta.finish()
-
-    backend = _component(root.table("backend"))
-    arena = _parse_arena(root.table("arena"))
-    robot = _parse_robot(root.table("robot"), arena)
-
-    sensors_t = root.table("sensors", {})
-    sensors = {n: _component(sensors_t.table(n)) for n in _names_of(sensors_t)}
-    sensors_t.seen.update(sensors)
-
-    goals_t = root.table("goals", {})
-    goals = {}
-    for n in _names_of(goals_t):
-        gt = goals_t.table(n)
-        kind = gt.string("kind")
-        protected = gt.boolean("protected", False)
-        goals[n] = GoalSpec(kind, protected, gt.rest(), key=gt.path)
-    clash = set(sensors) & set(goals)
-    if clash:
-        raise ScenarioError(f"'{sorted(clash)[0]}' is both a sensor and a goal",
-                            key=f"goals.{sorted(clash)[0]}")
-
-    behaviors_t = root.table("behaviors")
-    if not behaviors_t.data:
-        raise ScenarioError("at least one behaviour is needed", key="behaviors")
-    behaviors = {n: _behavior(behaviors_t.table(n), n, sensors, goals)
-                 for n in _names_of(behaviors_t)}
-
-    arbiter = _component(root.table("arbiter"))
-    root.finish()
-    return Scenario(name, seed, max_steps, dt, backend, arena, robot, sensors, goals, behaviors,
-                    arbiter, path, dict(raw))
-
-
-def _behavior(bt: Table, name: str, sensors: Mapping[str, Any],
-              goals: Mapping[str, Any]) -> BehaviorSpec:
-    spec = BehaviorSpec(
-        name=name,
-        kind=bt.string("kind"),
-        preconditions=bt.names("preconditions"),
-        add=bt.names("add"),
-        delete=bt.names("delete"),
-        priority=bt.number("priority", None, min=-MAX_PRIORITY, max=MAX_PRIORITY),
-        gain=bt.number("gain", 1.0, min=0.0, max=MAX_GAIN),
-        params=bt.rest(),
-        key=bt.path,
-    )
-    for field, names, allowed in (("preconditions", spec.preconditions, sensors),
-                                  ("add", spec.add, {**sensors, **goals}),
-                                  ("delete", spec.delete, {**sensors, **goals})):
-        for p in names:
-            if p not in allowed:
-                what = "sensor" if field == "preconditions" else "sensor or goal"
-                defined = ", ".join(allowed) or "none"
-                raise ScenarioError(f"{show(p)} is not a defined {what} (defined: {defined})",
-                                    key=f"{bt.path}.{field}")
-    return spec
+def check_parameters(scenario: Scenario, registry: Any) -> None:
+    """Every kind of a parsed scenario usable and its parameters valid (all problems at
+    once, a :class:`ScenarioErrors` for several)."""
+    raise_all(_component_problems(scenario.raw, registry))
 
 
 def check_kinds(scenario: Scenario, registry: Any) -> None:
@@ -474,7 +562,6 @@ def check_kinds(scenario: Scenario, registry: Any) -> None:
     checks += [("sensors", s) for s in scenario.sensors.values()]
     checks += [("goals", g) for g in scenario.goals.values()]
     checks += [("behaviors", b) for b in scenario.behaviors.values()]
-    for category, spec in checks:
-        problem = registry.unavailable(category, spec.kind)
-        if problem is not None:
-            raise ScenarioError(problem, key=f"{spec.key}.kind")
+    errors = [ScenarioError(problem, key=f"{spec.key}.kind") for category, spec in checks
+              if (problem := registry.unavailable(category, spec.kind)) is not None]
+    raise_all(errors)

@@ -7,13 +7,23 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cambrain.core import Behavior, BuildContext, Decision, MotorCommand, Situation
+from cambrain.core import Behavior, BuildContext, Decision, MotorCommand, Params, Situation
 from cambrain.core.converters import is_number
+from cambrain.core.limits import MAX_PARAMETER
+from cambrain.core.validation import Integer, Number, one_of
 
 KERNELS = ("gaussian", "triangular")
 #: 201 x 201 = 40,401 candidates, each voted on by every behaviour every step
 MAX_RESOLUTION = 201
 
+
+
+class VoteParams(Params):
+    resolution: Integer(2, MAX_RESOLUTION, description="candidates per wheel") = 11
+    max_speed: Number(1.0, MAX_PARAMETER, description="mm/s; default: the backend's "
+                      "limit") | None = None
+    width: Number(1e-3, 1e6, description="mm/s; default: the grid spacing") | None = None
+    kernel: one_of(*KERNELS) = "gaussian"
 
 
 class VoteArbiter:

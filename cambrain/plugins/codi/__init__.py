@@ -9,7 +9,7 @@ evolved chromosome; the ``codi`` behaviour kind runs one in a scenario. See docs
 
 from cambrain.core import hookimpl
 
-from .behavior import CoDiModule, resolve_module
+from .behavior import CoDiModule, CoDiParams, resolve_module
 from .chromosome import Chromosome, crossover, mutate, random_chromosomes
 from .controller import Controller
 from .directions import NAMES as DIRECTION_NAMES
@@ -19,25 +19,26 @@ from .image import cell_type_image, save_png
 from .io_mapping import IOMapping, spike_trains
 from .module_file import ModuleFile, load_module, load_shipped, save_module, shipped_names
 from .signalling import Network
+from .task_params import AvoidObstacleParams, FollowLightParams
 
 
 @hookimpl
 def cambrain_register_behaviors(register):
-    register("codi", CoDiModule)
+    register("codi", CoDiModule, params=CoDiParams)
 
 
 @hookimpl
 def cambrain_register_tasks(register):
     from .tasks import AvoidObstacle, FollowLight  # the tasks need the Khepera backend
 
-    register("avoid_obstacle", AvoidObstacle)
-    register("follow_light", FollowLight)
+    register("avoid_obstacle", AvoidObstacle, params=AvoidObstacleParams)
+    register("follow_light", FollowLight, params=FollowLightParams)
 
 
 __all__ = [
     "AXON", "BLANK", "DENDRITE", "DIRECTION_NAMES", "INPUT", "NEURON", "NO_GATE", "TYPE_NAMES",
-    "Chromosome", "CoDiModule", "Controller", "GatherNetwork", "Grown", "IOMapping", "ModuleFile",
-    "Network",
+    "Chromosome", "CoDiModule", "CoDiParams", "Controller", "GatherNetwork", "Grown",
+    "IOMapping", "ModuleFile", "Network",
     "cambrain_register_behaviors", "cambrain_register_tasks",
     "cell_type_image", "crossover", "grow", "load_module", "load_shipped", "mutate", "network",
     "random_chromosomes", "resolve_module", "save_module", "save_png",

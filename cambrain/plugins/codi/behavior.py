@@ -11,8 +11,11 @@ import os
 from pathlib import Path
 
 import numpy as np
+from pydantic import Field
 
-from cambrain.core import BuildContext, MotorCommand, Percept
+from cambrain.core import BuildContext, MotorCommand, ParameterError, Params, Percept
+from cambrain.core.limits import MAX_PARAMETER
+from cambrain.core.validation import Number, Text
 
 from .controller import Controller
 from .growth import Grown, grow
@@ -64,6 +67,15 @@ def grow_module(module: ModuleFile, source: str = "module") -> Grown:
     return grown
 
 
+class CoDiParams(Params):
+    """The ``codi`` kind's parameters."""
+
+    module: Text = Field(min_length=1, description="a shipped module name or a module "
+                         "file path (relative to the scenario file)")
+    max_speed: Number(le=MAX_PARAMETER, gt=0.0, description="mm/s of a fully driven wheel; "
+                      "default: the backend's limit") | None = None
+
+
 class CoDiModule:
     """Grows its module once when bound, then keeps signalling state across steps.
 
@@ -87,7 +99,10 @@ class CoDiModule:
             self.max_speed = context.max_speed if math.isfinite(context.max_speed) else None
         else:
             context.check_speeds(self, "max_speed")
-        self._load(Path(context.base_dir), context)
+        try:
+            self._load(Path(context.base_dir), context)
+        except ValueError as exc:  # the module named by 'module' cannot be used
+            raise ParameterError(str(exc), key="module") from None
 
     def _load(self, base_dir: Path, context: BuildContext | None = None) -> None:
         module, source = _resolve(self.module, base_dir)

@@ -28,6 +28,7 @@ from .growth import grow
 from .io_mapping import IOMapping
 from .limits import MAX_STEPS_PER_ACTION, signal_problem, space_problem
 from .module_file import ModuleFile, save_module
+from .task_params import AvoidObstacleParams, FollowLightParams
 
 #: The room the tasks train in unless a scenario file is given: walls, blocks and pillars
 #: at all angles of approach, one lamp (reach 600 mm) in the upper-right corner.
@@ -263,6 +264,7 @@ class AvoidObstacle(CoDiTask):
     handoff_speed: float = attrs.field(default=60.0, converter=float)
 
     name = "avoid_obstacle"
+    Params = AvoidObstacleParams  # the parameters' schema (cambrain.core.params)
 
     def io(self) -> IOMapping:
         io = super().io()
@@ -318,6 +320,7 @@ class FollowLight(CoDiTask):
     goal_radius: float = attrs.field(default=150.0, converter=float, validator=_at_least(0.0))
 
     name = "follow_light"
+    Params = FollowLightParams
     reading = "light"
 
     def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:

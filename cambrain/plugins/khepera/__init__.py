@@ -13,17 +13,17 @@ from cambrain.core import hookimpl
 
 from .backend import KheperaBackend
 from .batch import BatchObservation, KheperaBatch
-from .params import Noise
+from .params import KheperaParams, Noise
 from .poses import random_free_poses
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE
 from .world import WorldArrays
 
 __all__ = [
     "MAX_SPEED", "ROBOT_RADIUS", "WHEEL_BASE", "BatchObservation", "KheperaBackend",
-    "KheperaBatch", "Noise", "WorldArrays", "random_free_poses",
+    "KheperaBatch", "KheperaParams", "Noise", "WorldArrays", "random_free_poses",
 ]
 
 
 @hookimpl
 def cambrain_register_backends(register: Callable[[str, Any], None]) -> None:
-    register("khepera", KheperaBackend)
+    register("khepera", KheperaBackend, params=KheperaParams)

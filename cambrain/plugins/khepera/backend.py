@@ -18,6 +18,7 @@ import numpy as np
 
 from cambrain.core.arena import Arena, RobotSpec
 from cambrain.core.battery import Battery, stopped
+from cambrain.core.errors import ParameterError
 from cambrain.core.spec import BackendSpec
 from cambrain.core.types import MotorCommand, Percept, Pose
 
@@ -44,9 +45,9 @@ class KheperaBackend:
         clear = self.batch.world.clearance(self.start[:, :2])[0] - ROBOT_RADIUS
         if clear < 0.0:
             # "robot.start.at ...": the core reports it under that key, not under 'backend'
-            raise ValueError(f"robot.start.at [{robot.x:g}, {robot.y:g}]: the robot (radius "
-                             f"{ROBOT_RADIUS:g} mm) overlaps a wall or obstacle by "
-                             f"{-clear:.1f} mm")
+            raise ParameterError(f"[{robot.x:g}, {robot.y:g}]: the robot (radius "
+                                 f"{ROBOT_RADIUS:g} mm) overlaps a wall or obstacle by "
+                                 f"{-clear:.1f} mm", key="robot.start.at")
         self.battery = Battery(robot.battery)
         self._regions = list(arena.regions.items())
         self._region_keys = [f"in_{name}" for name, _ in self._regions]

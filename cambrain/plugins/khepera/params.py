@@ -13,6 +13,12 @@ from collections.abc import Mapping
 from typing import Any
 
 import attrs
+from pydantic import Field
+
+from cambrain.core import Params
+from cambrain.core.validation import Integer, Number, one_of
+
+from .robot import MAX_SPEED, WHEEL_BASE
 
 IR_MODELS = ("khepera", "enki")
 
@@ -107,3 +113,29 @@ def ir_model(value: Any) -> str:
     if value not in IR_MODELS:
         raise ValueError(f"ir_model must be one of {', '.join(IR_MODELS)}, got {value!r}")
     return value
+
+
+# -- the scenario's [backend] table of kind 'khepera' (docs/khepera.md) -------------------
+
+Amplitude = Number(0.0, 1.0, description="relative: v becomes v * U[1 - n, 1 + n)")
+
+
+class NoiseParams(Params):
+    """``noise = { ... }``: the amplitudes of :class:`Noise`."""
+
+    ir: Amplitude = 0.10
+    light: Amplitude = 0.05
+    wheels: Amplitude = 0.0
+    translation: Amplitude = 0.0
+    rotation: Amplitude = 0.0
+
+
+class KheperaParams(Params):
+    """Backend kind ``khepera`` (its ``arena``, ``robot`` and ``dt`` come from the core)."""
+
+    noise: NoiseParams = Field(default_factory=NoiseParams)
+    max_speed: Number(le=10_000.0, gt=0.0, description="mm/s per wheel") = MAX_SPEED
+    wheel_base: Number(le=1_000.0, gt=1.0, description="mm") = WHEEL_BASE
+    ir_model: one_of(*IR_MODELS) = "khepera"
+    substeps: Integer(1, 100, description="physics substeps per control step; default: "
+                      "enough for 5 mm of travel each") | None = None

@@ -17,12 +17,13 @@ from cambrain.core import hookimpl
 
 from .backend import KheperaSerialBackend, Terminated
 from .link import Link, SerialLinkError
+from .params import KheperaSerialParams
 from .protocol import Command, ProtocolError, parse_reply
 
-__all__ = ["Command", "KheperaSerialBackend", "Link", "ProtocolError", "SerialLinkError",
-           "Terminated", "parse_reply"]
+__all__ = ["Command", "KheperaSerialBackend", "KheperaSerialParams", "Link", "ProtocolError",
+           "SerialLinkError", "Terminated", "parse_reply"]
 
 
 @hookimpl
 def cambrain_register_backends(register: Callable[[str, Any], None]) -> None:
-    register("khepera-serial", KheperaSerialBackend)
+    register("khepera-serial", KheperaSerialBackend, params=KheperaSerialParams)

@@ -6,11 +6,12 @@ from cambrain.core import hookimpl
 
 from .arbiter import MasmArbiter
 from .network import ActivationView, Cycle, Inputs, MaesNetwork
-from .params import MasmParameters
+from .params import MasmArbiterParams, MasmParameters
 
-__all__ = ["ActivationView", "Cycle", "Inputs", "MaesNetwork", "MasmArbiter", "MasmParameters"]
+__all__ = ["ActivationView", "Cycle", "Inputs", "MaesNetwork", "MasmArbiter", "MasmArbiterParams",
+           "MasmParameters"]
 
 
 @hookimpl
 def cambrain_register_arbiters(register):
-    register("masm", MasmArbiter)
+    register("masm", MasmArbiter, params=MasmArbiterParams)

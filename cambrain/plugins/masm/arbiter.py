@@ -19,10 +19,7 @@ import numpy as np
 from cambrain.core import Behavior, Decision, MotorCommand, Situation
 
 from .network import MaesNetwork
-from .params import MasmParameters
-
-#: the most MASM cycles one control step may run, so that one decision stays bounded
-MAX_CYCLES = 1000
+from .params import MAX_CYCLES, MasmParameters
 
 
 class MasmArbiter:

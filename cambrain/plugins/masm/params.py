@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import attrs
 
+from cambrain.core import Params
 from cambrain.core.converters import is_number
+from cambrain.core.limits import MAX_PARAMETER
+from cambrain.core.validation import Integer, Number
+
+#: the most MASM cycles one control step may run, so that one decision stays bounded
+MAX_CYCLES = 1000
 
 
 def _positive(instance: object, attribute: attrs.Attribute, value: float) -> None:
@@ -37,3 +43,16 @@ class MasmParameters:
     def __attrs_post_init__(self) -> None:
         if not self.decay < 1.0:
             raise ValueError(f"decay must be in (0, 1), got {self.decay}")
+
+
+class MasmArbiterParams(Params):
+    """The ``masm`` arbiter's parameters in a scenario (:class:`MasmParameters` and
+    ``max_cycles``); defaults are the paper's."""
+
+    pi: Number(le=MAX_PARAMETER, gt=0.0, description="mean activation kept") = 4.5
+    theta: Number(le=MAX_PARAMETER, gt=0.0, description="initial threshold") = 3.0
+    phi: Number(0.0, MAX_PARAMETER, description="energy per true proposition") = 1.2
+    gamma: Number(le=MAX_PARAMETER, gt=0.0, description="energy per goal") = 0.8
+    delta: Number(0.0, MAX_PARAMETER, description="energy taken by protected goals") = 1.0
+    max_cycles: Integer(1, MAX_CYCLES, description="cycles per control step") = 20
+    decay: Number(gt=0.0, lt=1.0, description="threshold factor after no selection") = 0.9

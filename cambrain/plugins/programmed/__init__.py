@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from cambrain.core import hookimpl
 
-from .braitenberg import AvoidObstacle, FollowLight
-from .simple import GoStraight, Recharge
+from .braitenberg import AvoidObstacle, AvoidObstacleParams, FollowLight, FollowLightParams
+from .simple import GoStraight, GoStraightParams, Recharge, RechargeParams
 
 
 @hookimpl
 def cambrain_register_behaviors(register):
-    register("recharge", Recharge)
-    register("go_straight", GoStraight)
-    register("avoid_obstacle", AvoidObstacle)
-    register("follow_light", FollowLight)
+    register("recharge", Recharge, params=RechargeParams)
+    register("go_straight", GoStraight, params=GoStraightParams)
+    register("avoid_obstacle", AvoidObstacle, params=AvoidObstacleParams)
+    register("follow_light", FollowLight, params=FollowLightParams)

@@ -9,10 +9,23 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import BuildContext, MotorCommand, Percept, Reading
+from cambrain.core import BuildContext, MotorCommand, ParameterError, Params, Percept, Reading
 from cambrain.core.converters import number, optional_number
+from cambrain.core.limits import MAX_PARAMETER
+from cambrain.core.validation import Number
 
-from .simple import _speed
+from .simple import Speed, _speed
+
+
+class AvoidObstacleParams(Params):
+    speed: Speed = 60.0
+    turn_gain: Number(-MAX_PARAMETER, MAX_PARAMETER, description="how hard it turns") = 1.2
+
+
+class FollowLightParams(Params):
+    speed: Speed = 60.0
+    dark: Number(-MAX_PARAMETER, MAX_PARAMETER,
+                 description="a light reading counted as no light") | None = None
 
 # Turning weight of a sensor by the angle of its axis from straight ahead (degrees): the
 # modules derive their weights from the sensor poses the backend declares, so any ring of
@@ -100,8 +113,8 @@ class FollowLight:
         if self.dark is not None:
             bright = light.low if light.salient == "low" else light.high
             if self.dark == bright:
-                raise ValueError(f"dark must differ from the bright end {bright:g} of reading "
-                                 "'light'")
+                raise ParameterError(f"dark must differ from the bright end {bright:g} of "
+                                     "reading 'light'", key="dark")
             light = attrs.evolve(light, low=min(bright, self.dark), high=max(bright, self.dark))
         self._light = light
         left, right, _, back = _side_weights(light, _LIGHT_PROFILE)

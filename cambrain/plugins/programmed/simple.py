@@ -5,14 +5,28 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import BuildContext, MotorCommand, Percept
+from cambrain.core import BuildContext, MotorCommand, ParameterError, Params, Percept
 from cambrain.core.converters import number
+from cambrain.core.validation import Number
+
+#: mm/s: any speed a programmed module is given (the backend's max_speed bounds it further)
+Speed = Number(-1000.0, 1000.0, description="mm/s, within the backend's max_speed")
 
 
 def _speed(instance, attribute, value):
     if not -1000.0 <= value <= 1000.0:
         raise ValueError(f"{attribute.name} must be a speed in mm/s within +-1000, got {value}")
 
+
+
+class RechargeParams(Params):
+    until: Number(le=1.0, gt=0.0, description="battery fraction to charge to") = 1.0
+    resume: Number(0.0, 1.0, description="battery fraction to charge again below") = 0.9
+    leave_speed: Speed = 40.0
+
+
+class GoStraightParams(Params):
+    speed: Speed = 60.0
 
 
 @attrs.define
@@ -32,9 +46,10 @@ class Recharge:
 
     def __attrs_post_init__(self) -> None:
         if not 0.0 < self.until <= 1.0:
-            raise ValueError(f"until must be in (0, 1], got {self.until}")
+            raise ParameterError(f"until must be in (0, 1], got {self.until}", key="until")
         if not 0.0 <= self.resume <= self.until:
-            raise ValueError(f"resume must be in [0, until = {self.until}], got {self.resume}")
+            raise ParameterError(f"resume must be in [0, until = {self.until}], got "
+                                 f"{self.resume}", key="resume")
 
     def bind(self, context: BuildContext) -> None:
         context.check_speeds(self, "leave_speed")

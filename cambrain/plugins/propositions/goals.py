@@ -4,8 +4,25 @@ from __future__ import annotations
 
 import attrs
 
-from cambrain.core import Percept
+from cambrain.core import Params, Percept
 from cambrain.core.converters import number
+from cambrain.core.limits import MAX_PARAMETER
+from cambrain.core.validation import Number
+
+Strength = Number(0.0, MAX_PARAMETER)
+
+
+class BatteryDeficitParams(Params):
+    scale: Strength = 1.0
+
+
+class BatteryBelowGoalParams(Params):
+    fraction: Number(0.0, 1.0, description="of the battery's capacity")
+    scale: Number(-MAX_PARAMETER, MAX_PARAMETER) = 1.0
+
+
+class ConstantParams(Params):
+    strength: Strength
 
 
 @attrs.frozen

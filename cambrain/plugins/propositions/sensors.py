@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import attrs
 
-from cambrain.core import BuildContext, Percept
+from cambrain.core import BuildContext, ParameterError, Params, Percept
 from cambrain.core.converters import number
+from cambrain.core.limits import MAX_PARAMETER
+from cambrain.core.validation import Integer, Number, Text, one_of
 
 REDUCERS = ("max", "min", "mean")  # numpy array methods
 
@@ -35,7 +37,8 @@ class InRegion:
     def bind(self, context: BuildContext) -> None:
         if self.region not in context.arena.regions:
             known = ", ".join(context.arena.regions) or "none"
-            raise ValueError(f"region '{self.region}' is not in arena.regions (defined: {known})")
+            raise ParameterError(f"region '{self.region}' is not in arena.regions (defined: "
+                                 f"{known})", key="region")
 
     def value(self, percept: Percept) -> float:
         return 1.0 if percept.info.get(f"in_{self.region}", 0.0) >= 0.5 else 0.0
@@ -64,7 +67,8 @@ class Threshold:
 
     def __attrs_post_init__(self) -> None:
         if (self.above is None) == (self.below is None):
-            raise ValueError("give exactly one of 'above' or 'below'")
+            raise ParameterError("give exactly one of 'above' or 'below'",
+                                 key="above" if self.above is not None else "")
         if self.index is not None and (not isinstance(self.index, list) or not self.index or
                                        not all(type(i) is int and i >= 0 for i in self.index)):
             raise ValueError(f"index must list sensor numbers (integers >= 0), got {self.index}")
@@ -74,12 +78,13 @@ class Threshold:
         if spec is None:
             return
         if self.index is not None and max(self.index) >= spec.size:
-            raise ValueError(f"index must list sensor numbers 0..{spec.size - 1} of reading "
-                             f"'{self.reading}', got {self.index}")
-        if self.above is not None:
-            spec.check_bound(self.above, "above")
-        else:
-            spec.check_bound(self.below, "below")
+            raise ParameterError(f"index must list sensor numbers 0..{spec.size - 1} of "
+                                 f"reading '{self.reading}', got {self.index}", key="index")
+        name = "above" if self.above is not None else "below"
+        try:
+            spec.check_bound(getattr(self, name), name)
+        except ValueError as exc:
+            raise ParameterError(str(exc), key=name) from None
 
     def value(self, percept: Percept) -> float:
         values = percept.readings[self.reading]
@@ -101,8 +106,9 @@ class FactCompare:
 
     def bind(self, context: BuildContext) -> None:
         if context.facts is not None and self.fact not in context.facts:
-            raise ValueError(f"fact '{self.fact}' is not reported by the backend "
-                             f"(it reports: {', '.join(sorted(context.facts))})")
+            raise ParameterError(f"fact '{self.fact}' is not reported by the backend "
+                                 f"(it reports: {', '.join(sorted(context.facts))})",
+                                 key="fact")
 
     def value(self, percept: Percept) -> float:
         try:
@@ -141,3 +147,34 @@ class BatteryBelow:
 
     def value(self, percept: Percept) -> float:
         return 1.0 if percept.battery_fraction < self.fraction else 0.0
+
+
+# -- the parameter schemas of these kinds (docs/scenarios.md) ------------------------------
+
+Bound = Number(-MAX_PARAMETER, MAX_PARAMETER, description="within the reading's range")
+Fraction = Number(0.0, 1.0, description="of the battery's capacity")
+
+
+class InRegionParams(Params):
+    region: Text
+
+
+class ThresholdParams(Params):
+    reading: Text
+    reduce: one_of(*REDUCERS) = "max"
+    above: Bound | None = None
+    below: Bound | None = None
+    index: list[Integer(0)] | None = None
+
+
+class FactParams(Params):
+    fact: Text
+    value: Number(-MAX_PARAMETER, MAX_PARAMETER)
+
+
+class BatteryBelowParams(Params):
+    fraction: Fraction
+
+
+__all__ = ["BatteryBelow", "BatteryBelowParams", "FactAbove", "FactBelow", "FactParams",
+           "InRegion", "InRegionParams", "Threshold", "ThresholdParams"]
