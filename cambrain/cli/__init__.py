@@ -1,4 +1,4 @@
-"""The ``cambrain`` command: run, check, evolve, sweep and list plugins.
+"""The ``cambrain`` command: run, check, schema, evolve, sweep and list plugins.
 
 Exit status: 0 done, 1 a run failed, 2 bad input (or a file that cannot be written),
 130 Ctrl-C (SIGINT), 143 SIGTERM. Both signals stop a run after the step it is in, so its
@@ -19,12 +19,14 @@ import traceback
 from collections.abc import Iterator, Sequence
 from typing import Any, NoReturn
 
-from cambrain.core import CambrainError
+from cambrain.core import CambrainError, ScenarioError
 from cambrain.core.run import Terminated, request_stop
 
-from . import check_cmd, emulate_cmd, evolve_cmd, plugins_cmd, run_cmd, sweep_cmd
+from . import check_cmd, emulate_cmd, evolve_cmd, plugins_cmd, run_cmd, schema_cmd, sweep_cmd
 
-COMMANDS = [run_cmd, check_cmd, evolve_cmd, sweep_cmd, plugins_cmd, emulate_cmd]
+COMMANDS = [run_cmd, check_cmd, schema_cmd, evolve_cmd, sweep_cmd, plugins_cmd, emulate_cmd]
+#: problems of one scenario printed at most; the rest are counted
+SHOWN_ERRORS = 50
 
 #: Exit status for a command stopped by SIGINT (Ctrl-C) or SIGTERM: 128 + signal number.
 EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
@@ -80,6 +82,15 @@ def stop_signals() -> Iterator[None]:
             signal.signal(sig, handler)
 
 
+def print_error(exc: BaseException) -> None:
+    """``error: ...`` on stderr: one line for each problem of a scenario."""
+    problems = exc.errors if isinstance(exc, ScenarioError) else [exc]
+    for problem in problems[:SHOWN_ERRORS]:
+        print(f"error: {problem}", file=sys.stderr)
+    if len(problems) > SHOWN_ERRORS:
+        print(f"error: ... and {len(problems) - SHOWN_ERRORS} more problems", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)
@@ -92,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (CambrainError, OSError) as exc:  # bad input, or a file that cannot be written
         if args.debug:
             traceback.print_exc()
-        print(f"error: {exc}", file=sys.stderr)
+        print_error(exc)
         return 2
     except KeyboardInterrupt as exc:
         terminated = isinstance(exc, Terminated)

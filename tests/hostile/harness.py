@@ -122,13 +122,17 @@ def write_files(folder: Path, files: Sequence[tuple[str, bytes | str]]) -> None:
 
 def assert_refused(answer: Answer, *fragments: str, code: int = 2) -> None:
     """The bar: exit ``code``, 1-3 lines on stderr containing every fragment (any case),
-    no traceback, within :data:`SECONDS` and :data:`PEAK_MIB`."""
+    no traceback, within :data:`SECONDS` and :data:`PEAK_MIB`. A scenario with several
+    problems may get more lines: one ``error:`` line each (``cambrain check`` reports every
+    problem of a file at once), at most 51."""
     if answer.code == -signal.SIGKILL and answer.seconds >= SECONDS:
         pytest.fail(f"hung (killed after {SECONDS:.0f} s)\n{answer.describe()}")
     assert "Traceback" not in answer.stderr, answer.describe()
     assert answer.code == code, answer.describe()
     lines = [line for line in answer.stderr.splitlines() if line.strip()]
-    assert 1 <= len(lines) <= 3, f"wanted 1-3 lines on stderr\n{answer.describe()}"
+    several = 3 < len(lines) <= 51 and all(line.startswith("error: ") for line in lines)
+    assert 1 <= len(lines) <= 3 or several, f"wanted 1-3 lines on stderr, or one 'error:' " \
+        f"line per problem\n{answer.describe()}"
     text = answer.stderr.lower()
     for fragment in fragments:
         assert fragment.lower() in text, f"'{fragment}' not in the message\n{answer.describe()}"
