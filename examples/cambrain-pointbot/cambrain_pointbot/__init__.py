@@ -12,17 +12,17 @@ from __future__ import annotations
 
 from cambrain.core import hookimpl
 
-from .backend import PointBot
-from .veer import Veer
+from .backend import PointBot, PointBotParams
+from .veer import Veer, VeerParams
 
-__all__ = ["PointBot", "Veer"]
+__all__ = ["PointBot", "PointBotParams", "Veer", "VeerParams"]
 
 
 @hookimpl
 def cambrain_register_backends(register):
-    register("pointbot", PointBot)
+    register("pointbot", PointBot, params=PointBotParams)
 
 
 @hookimpl
 def cambrain_register_behaviors(register):
-    register("veer", Veer)
+    register("veer", Veer, params=VeerParams)

@@ -14,6 +14,7 @@ import math
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 from cambrain.core import (
     Action,
@@ -22,16 +23,31 @@ from cambrain.core import (
     Fact,
     GeometryKey,
     MotorCommand,
+    ParameterError,
+    Params,
     Percept,
     Pose,
     Reading,
     RobotSpec,
 )
 from cambrain.core.battery import Battery, stopped
+from cambrain.core.validation import Number
 
 from .rays import cast, clearance, discs, segments
 
 RAYS = 16
+
+
+Length = Number(gt=0.0, lt=1e5)
+
+
+class PointBotParams(Params):
+    """Backend kind ``pointbot`` (its ``arena``, ``robot`` and ``dt`` come from the core)."""
+
+    radius: Length = Field(15.0, description="mm")
+    reach: Length = Field(300.0, description="mm: the range finder's reach")
+    max_speed: Length = Field(120.0, description="mm/s per wheel")
+    wheel_base: Length = Field(30.0, description="mm")
 
 
 class PointBot:
@@ -50,8 +66,9 @@ class PointBot:
         self.radius, self.reach = float(radius), float(reach)
         self.max_speed, self.wheel_base = float(max_speed), float(wheel_base)
         if clearance(np.array([robot.x, robot.y]), arena) < self.radius:
-            raise ValueError(f"robot.start.at [{robot.x:g}, {robot.y:g}]: the pointbot "
-                             f"(radius {self.radius:g} mm) overlaps a wall or obstacle")
+            raise ParameterError(f"[{robot.x:g}, {robot.y:g}]: the pointbot (radius "
+                                 f"{self.radius:g} mm) overlaps a wall or obstacle",
+                                 key="robot.start.at")
         self._angles = np.linspace(-math.pi, math.pi, RAYS, endpoint=False)
         self._segments, self._discs = segments(arena), discs(arena)
         self._regions = list(arena.regions.items())

@@ -10,8 +10,14 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import BuildContext, MotorCommand, Percept
+from cambrain.core import BuildContext, MotorCommand, Params, Percept
 from cambrain.core.converters import number
+from cambrain.core.validation import Number, Text
+
+
+class VeerParams(Params):
+    speed: Number(-1e5, 1e5, description="mm/s, within the backend's max_speed") = 60.0
+    reading: Text = "range"
 
 
 @attrs.define

@@ -9,8 +9,18 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from cambrain.core import BuildContext, MotorCommand, Percept, hookimpl
+from cambrain.core import BuildContext, MotorCommand, Params, Percept, hookimpl
 from cambrain.core.converters import number
+from cambrain.core.validation import Integer, Number
+
+
+class WanderParams(Params):
+    """The ``wander`` kind's parameters: a scenario is checked against these (and
+    ``cambrain schema`` shows them) before a Wander is made."""
+
+    speed: Number(le=1e5, gt=0.0, description="mm/s of the faster wheel") = 50.0
+    every: Integer(1, description="steps between two new curvatures") = 20
+    max_turn: Number(0.0, 1.0, description="the largest curvature, 0..1") = 0.5
 
 
 @attrs.define
@@ -48,4 +58,4 @@ class Wander:
 
 @hookimpl
 def cambrain_register_behaviors(register):
-    register("wander", Wander)
+    register("wander", Wander, params=WanderParams)
