@@ -106,10 +106,12 @@ def test_sensor_goal_and_backend_kinds_start_afresh(simple_raw):
 def test_a_value_of_the_wrong_type_names_the_parameter_the_value_and_the_type():
     e = build_error(PROGRAMMED, ['behaviors.going_straight.speed="fast"'])
     assert e.key == "behaviors.going_straight.speed"
-    assert e.detail == "expected a number (-1000 <= value <= 1000), got string 'fast'"
+    assert e.detail == ("expected a number, got string 'fast'; allowed: -1000 <= value <= "
+                        "1000 (mm/s, within the backend's max_speed)")
     e = build_error(PROGRAMMED, ["behaviors.recharging_battery.until=[1, 2]"])
     assert e.key == "behaviors.recharging_battery.until"
-    assert e.detail == "expected a number (0 < value <= 1), got list [1, 2]"
+    assert e.detail == ("expected a number, got list [1, 2]; allowed: 0 < value <= 1 "
+                        "(battery fraction to charge to)")
 
 
 def test_a_task_parameter_of_the_wrong_type():
@@ -117,18 +119,21 @@ def test_a_task_parameter_of_the_wrong_type():
     with pytest.raises(ScenarioError) as e:
         instantiate(factory, {"steps": "abc"}, "task")
     assert e.value.key == "task.steps"
-    assert e.value.detail == "expected an integer (1 <= value <= 100000), got string 'abc'"
+    assert e.value.detail == ("expected an integer, got string 'abc'; allowed: 1 <= value "
+                              "<= 100000 (steps per episode)")
 
 
 def test_validator_messages_are_kept_under_the_parameters_key():
     e = build_error(PROGRAMMED, ["behaviors.recharging_battery.until=2"])
     assert e.key == "behaviors.recharging_battery.until"
-    assert e.detail == "2 is out of range: expected 0 < value <= 1"
+    assert e.detail == ("2 is out of range: expected 0 < value <= 1 (battery fraction to "
+                        "charge to)")
     factory = default_registry().factory("tasks", "avoid_obstacle")
     with pytest.raises(ScenarioError) as err:
         instantiate(factory, {"starts": 0, "steps": 10}, "task")
     assert err.value.key == "task.starts"
-    assert err.value.detail == "0 is out of range: expected 1 <= value <= 1000"
+    assert err.value.detail == ("0 is out of range: expected 1 <= value <= 1000 (episodes "
+                                "per individual)")
 
 
 # --- 3. an unknown key in a behaviour table ----------------------------------------------
@@ -225,10 +230,11 @@ def test_the_limit_is_the_backends_own():
     ("sensors.in_recharge_area.region=3", "sensors.in_recharge_area.region",
      "expected a string, got integer 3"),
     ("sensors.near_recharge.value=abc", "sensors.near_recharge.value",
-     "expected a number (-1e+12 <= value <= 1e+12), got string 'abc'"),
+     "expected a number, got string 'abc'; allowed: -1e+12 <= value <= 1e+12"),
     ("backend.dt=0.5", "backend.dt", "gets its dt from 'scenario.dt'"),
     ("behaviors.avoiding_obstacle.max_speed=abc", "behaviors.avoiding_obstacle.max_speed",
-     "expected a number (0 < value <= 1e+12), got string 'abc'"),
+     "expected a number, got string 'abc'; allowed: 0 < value <= 1e+12 (mm/s of a fully "
+     "driven wheel; default: the backend's limit)"),
     ("behaviors.avoiding_obstacle.module=nope", "behaviors.avoiding_obstacle.module",
      "module 'nope' is neither a shipped module"),
 ])

@@ -39,10 +39,10 @@ def test_fact_and_battery_propositions():
 
 
 @pytest.mark.parametrize("override, fragment", [
-    ('sensors.light_low.above="700"', "key 'sensors.light_low.above': expected a number "
-                                      "(-1e+12 <= value <= 1e+12), got string '700'"),
-    ("sensors.light_low.above=true", "expected a number (-1e+12 <= value <= 1e+12), got "
-                                     "boolean True"),
+    ('sensors.light_low.above="700"', "key 'sensors.light_low.above': expected a number, "
+                                      "got string '700'; allowed: -1e+12 <= value <= 1e+12"),
+    ("sensors.light_low.above=true", "expected a number, got boolean True; allowed: "
+                                     "-1e+12 <= value <= 1e+12"),
     ("sensors.obstacles_close.index=[9]", "index must list sensor numbers 0..7"),
 ])
 def test_bad_bounds_are_caught_by_check(override, fragment, capsys):

@@ -12,8 +12,15 @@ import pytest
 from pydantic import BaseModel
 
 from cambrain.cli import main
-from cambrain.core import Params, Registry, ScenarioError, ScenarioErrors, build, hookimpl
-from cambrain.core import load_scenario
+from cambrain.core import (
+    Params,
+    Registry,
+    ScenarioError,
+    ScenarioErrors,
+    build,
+    hookimpl,
+    load_scenario,
+)
 from cambrain.core.json_schema import scenario_json_schema
 from cambrain.core.params import check, derive
 from cambrain.core.validation import Integer, Number
@@ -24,8 +31,8 @@ SHIPPED = sorted(ARENAS.glob("**/*.toml"))
 
 FIVE_PROBLEMS = {  # key -> (what the file says, a fragment of what the schema allows)
     "scenario.dt": ("5", "0.001 <= value <= 1"),
-    "arena.lamps[0].reach": ('"far"', "expected a number (1 <= value <= 1e+07), got "
-                                      "string 'far'"),
+    "arena.lamps[0].reach": ('"far"', "expected a number, got string 'far'; allowed: "
+                                      "1 <= value <= 1e+07 (mm)"),
     "sensors.light_low.reduce": ('"median"', "'median' is not one of: max, min, mean"),
     "behaviors.going_straight": (None, "unknown parameter 'sped'"),
     "arbiter.pi": ("-1", "-1 is out of range: expected 0 < value <= 1e+12"),
@@ -194,7 +201,7 @@ def test_an_undeclared_kind_gets_a_schema_from_its_signature():
     values, errors = check(schema, {"speed": "fast", "steps": 2.5, "lable": "y"}, "b")
     assert values == {}
     assert [(e.key, e.detail) for e in errors] == [
-        ("b.speed", "expected a number (-1e+12 <= value <= 1e+12), got string 'fast'"),
+        ("b.speed", "expected a number, got string 'fast'; allowed: -1e+12 <= value <= 1e+12"),
         ("b.steps", "expected an integer, got number 2.5"),
         ("b", "unknown parameter 'lable' (this kind accepts: speed, steps, label); did you "
               "mean 'label'?"),
@@ -246,6 +253,6 @@ class _Steps(Params):
 
 
 def test_a_nested_bad_key_is_named_with_its_full_path():
-    values, errors = check(_Steps, {"steps": [1]}, "task")
+    _values, errors = check(_Steps, {"steps": [1]}, "task")
     assert [(e.key, e.detail) for e in errors] == [
-        ("task.steps", "expected an integer (1 <= value <= 10), got list [1]")]
+        ("task.steps", "expected an integer, got list [1]; allowed: 1 <= value <= 10")]

@@ -106,8 +106,20 @@ def _unwrap(annotation: Any) -> tuple[Any, list[Any]]:
         break
     flat: list[Any] = []
     for m in metadata:
-        flat += m.metadata if isinstance(m, FieldInfo) else [m]
+        if isinstance(m, FieldInfo):
+            flat += m.metadata + ([_Doc(m.description)] if m.description else [])
+        else:
+            flat.append(m)
     return annotation, flat
+
+
+class _Doc(str):
+    """A field's description among its constraints (a message shows it as the unit)."""
+
+
+def _unit(metadata: Sequence[Any]) -> str:
+    docs = [m for m in metadata if isinstance(m, _Doc)]
+    return f" ({docs[-1]})" if docs else ""
 
 
 def _field_type(root: Any, loc: Sequence[Any]) -> tuple[Any, list[Any]] | None:
@@ -120,6 +132,8 @@ def _field_type(root: Any, loc: Sequence[Any]) -> tuple[Any, list[Any]] | None:
             if field is None:
                 return None
             annotation, metadata = field.annotation, list(field.metadata)
+            if field.description:
+                metadata.append(_Doc(field.description))
             continue
         args = typing.get_args(annotation)
         origin = typing.get_origin(annotation)
@@ -253,12 +267,12 @@ def problems(exc: ValidationError, root: type[BaseModel], prefix: str = "", *,
                        f"is not allowed: use {_RULES[ctx['pattern']]}")
         elif kind in _TYPE_ERRORS and found:
             rng = range_text(metadata) if annotation in (int, float) else None
-            within = f" ({rng})" if rng else ""
-            message = f"expected {wanted(annotation, metadata)}{within}, got {describe(value)}"
+            allowed = f"; allowed: {rng}{_unit(metadata)}" if rng else ""
+            message = f"expected {wanted(annotation, metadata)}, got {describe(value)}{allowed}"
         elif kind in _RANGE_ERRORS:
             rng = range_text(metadata) or range_text(_from_ctx(ctx)) or "a value in range"
             message = f"{_num(value) if _is_num(value) else show(value)} is out of range: " \
-                      f"expected {rng}"
+                      f"expected {rng}{_unit(metadata)}"
         elif kind in ("too_short", "too_long"):
             if key and (annotation is list or typing.get_origin(annotation) is list):
                 message = f"expected {wanted(annotation, metadata)}, got {describe(value)}"

@@ -12,7 +12,8 @@ SIMPLE = str(ARENAS / "simple.toml")
 
 CASES = [
     HostileCase("masm max_cycles beyond its bound", (
-        "check", SIMPLE, "--set", "arbiter.max_cycles=10000000000"), expect=("1..1000",)),
+        "check", SIMPLE, "--set", "arbiter.max_cycles=10000000000"),
+        expect=("1 <= value <= 1000",)),
     HostileCase("wheel base of 1e-300 mm", (
         "check", SIMPLE, "--set", "backend.wheel_base=1e-300"), expect=("wheel_base", "mm")),
     HostileCase("a speed that would tunnel through walls", (
@@ -94,7 +95,7 @@ PROGRAMMED = str(ARENAS / "simple-programmed.toml")
 CASES += [  # parameters of built-in kinds: a bool or a string is not a number
     HostileCase("vote resolution 6000 (36 million candidates)", (
         "check", SIMPLE, "--set", "arbiter.kind=vote", "--set", "arbiter.resolution=6000"),
-        expect=("2..201",)),
+        expect=("2 <= value <= 201",)),
     HostileCase("vote width of 1e-300 overflows its kernel", (
         "check", SIMPLE, "--set", "arbiter.kind=vote", "--set", "arbiter.width=1e-300"),
         expect=("width",)),
