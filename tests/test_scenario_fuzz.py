@@ -183,8 +183,17 @@ def answer(argv: list[str], capsys) -> tuple[int, str, str]:
     return code, out, err
 
 
+def assert_refusal(err: str) -> None:
+    """An exit-2 answer: one ``error:`` line per problem (1-3 lines when a message wraps
+    onto a second line, as a load failure's note does)."""
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines and lines[0].startswith("error: "), err
+    assert len(lines) <= 3 or all(line.startswith("error: ") for line in lines), err
+
+
 def assert_clean(data: bytes, capsys) -> None:
-    """``check`` answers 0 or a 1-3 line exit 2; if 0, a 5-step run succeeds."""
+    """``check`` answers 0 or an exit 2 of one line per problem; if 0, a 5-step run
+    succeeds."""
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "fuzzed.toml"
         path.write_bytes(data)
@@ -192,9 +201,7 @@ def assert_clean(data: bytes, capsys) -> None:
         assert "Traceback" not in err + out
         assert code in (0, 2), (code, err)
         if code == 2:
-            lines = [line for line in err.splitlines() if line.strip()]
-            assert 1 <= len(lines) <= 3, err
-            assert lines[0].startswith("error: "), err
+            assert_refusal(err)
             return
         code, out, err = answer(["run", str(path), "--no-rerun", "--steps", "5", "--json"],
                                 capsys)
@@ -240,4 +247,4 @@ def test_set_overrides_get_a_clean_answer(capsys, path, value):
                             capsys)
     assert "Traceback" not in err and code in (0, 2), (code, err)
     if code == 2:
-        assert 1 <= len([line for line in err.splitlines() if line.strip()]) <= 3, err
+        assert_refusal(err)

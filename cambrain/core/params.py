@@ -23,7 +23,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, ValidationError, create_model
 
 from .errors import ScenarioError
-from .limits import MAX_PARAMETER
+from .limits import MAX_PARAMETER, walk
 from .validation import Flag, Integer, Number, Text, did_you_mean, problems
 
 
@@ -174,5 +174,15 @@ def check(schema: type[BaseModel], params: Mapping[str, Any], key: str,
                     key=key)
         return {}, errors
     values = model.model_dump(by_alias=True, exclude_unset=True)
-    return {k: values[k] for k in params if k in values} | {
-        k: v for k, v in (model.model_extra or {}).items()}, []
+    values = {k: values[k] for k in params if k in values} | dict(model.model_extra or {})
+    return values, _too_large(values, key)
+
+
+def _too_large(values: Mapping[str, Any], key: str) -> list[ScenarioError]:
+    """Any float of a component's parameters, typed by its schema or not, lies within
+    +-MAX_PARAMETER (so that nothing overflows during a long run)."""
+    for where, item, _ in walk(values, key):
+        if isinstance(item, float) and abs(item) > MAX_PARAMETER:
+            return [ScenarioError(f"{item!r} is out of range: a parameter's number must lie "
+                                  f"within +-{MAX_PARAMETER:g}", key=where)]
+    return []

@@ -127,7 +127,7 @@ def load_scenario(path: str | Path, overrides: Iterable[str] | Mapping[str, Any]
         scenario, errors = _parse(raw, path=path)
         if registry is not None:
             errors += _component_problems(raw, registry)
-        raise_all(errors)
+        raise_all(_one_per_key(errors))
     except ScenarioError as exc:
         raise exc.located(file=str(path)) from None
     assert scenario is not None
@@ -342,31 +342,30 @@ class _Checks:
         for name in ("backend", "arbiter"):
             if name in t:
                 self.plain(t[name], name)
+        for table in ("sensors", "goals", "behaviors"):
+            for n, c in (t.get(table) or {}).items():
+                self.plain(c, f"{table}.{n}")
         if "arena" in t:
             self.arena = self.room(t["arena"])
         if "robot" in t and self.arena is not None:
             self.robot = self.body(t["robot"], self.arena)
         sensors, goals = t.get("sensors"), t.get("goals")
-        for table, entries in (("sensors", sensors), ("goals", goals)):
-            for n, c in (entries or {}).items():
-                self.plain(c, f"{table}.{n}")
         if sensors is not None and goals is not None:
             clash = sorted(set(sensors) & set(goals))
             if clash:
                 self.error(f"'{clash[0]}' is both a sensor and a goal", f"goals.{clash[0]}")
         for n, b in (t.get("behaviors") or {}).items():
-            self.plain(b, f"behaviors.{n}")
             if sensors is not None and goals is not None:
                 self.lists(b, f"behaviors.{n}", sensors, goals)
 
     def plain(self, table: Component, key: str) -> None:
-        """A component parameter: finite floats within +-MAX_PARAMETER, lists, tables."""
+        """A component parameter: any float within +-MAX_PARAMETER (the kind may bound it
+        further; its schema is checked once the registry is known)."""
         for k, v in (table.model_extra or {}).items():
             for where, item, _ in walk(v, join_key(key, k)):
                 if isinstance(item, float) and abs(item) > MAX_PARAMETER:
-                    self.error(f"{item} is out of range: a parameter's number must lie "
+                    self.error(f"{item!r} is out of range: a parameter's number must lie "
                                f"within +-{MAX_PARAMETER:g}", where)
-                    return
 
     def shape(self, table: Shape, key: str) -> Shape | None:
         given = [n for n in ("box", "circle") if getattr(table, n) is not None]
@@ -504,6 +503,18 @@ def check_name(name: str, key: str, *, file_name: bool = False) -> str:
         what = describe(name) if not isinstance(name, str) else show(name)
         raise ScenarioError(f"name {what} is not allowed: use {rule}", key=key)
     return name
+
+
+def _one_per_key(errors: list[ScenarioError]) -> list[ScenarioError]:
+    """The first problem found at each key (the format's and a kind's schema may both
+    refuse one value)."""
+    seen: set[str | None] = set()
+    out = []
+    for e in errors:
+        if e.key is None or e.key not in seen:
+            out.append(e)
+            seen.add(e.key)
+    return out
 
 
 def _components(raw: Mapping[str, Any]) -> list[tuple[str, str, Mapping[str, Any]]]:

@@ -15,7 +15,6 @@ where a number is wanted), lists stay lists.
 from __future__ import annotations
 
 import difflib
-import math
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -271,7 +270,7 @@ def problems(exc: ValidationError, root: type[BaseModel], prefix: str = "", *,
             message = f"expected {wanted(annotation, metadata)}, got {describe(value)}{allowed}"
         elif kind in _RANGE_ERRORS:
             rng = range_text(metadata) or range_text(_from_ctx(ctx)) or "a value in range"
-            message = f"{_num(value) if _is_num(value) else show(value)} is out of range: " \
+            message = f"{value!r} is out of range: " \
                       f"expected {rng}{_unit(metadata)}"
         elif kind in ("too_short", "too_long"):
             if key and (annotation is list or typing.get_origin(annotation) is list):
@@ -295,11 +294,6 @@ def problems(exc: ValidationError, root: type[BaseModel], prefix: str = "", *,
             message = error["msg"]
         out.append(ScenarioError(message, key=key or None))
     return out
-
-
-def _is_num(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and \
-        math.isfinite(value)
 
 
 def _from_ctx(ctx: Mapping[str, Any]) -> list[Any]:

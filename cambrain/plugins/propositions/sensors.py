@@ -74,7 +74,10 @@ class Threshold:
             raise ValueError(f"index must list sensor numbers (integers >= 0), got {self.index}")
 
     def bind(self, context: BuildContext) -> None:
-        spec = context.reading(self.reading)
+        try:
+            spec = context.reading(self.reading)
+        except ValueError as exc:  # a reading the backend does not declare
+            raise ParameterError(str(exc), key="reading") from None
         if spec is None:
             return
         if self.index is not None and max(self.index) >= spec.size:
