@@ -1,7 +1,11 @@
 """The hooks a cambrain plugin may implement (pluggy project name: ``cambrain``).
 
-Registration hooks receive a ``register(kind, factory)`` callback; a factory is called
-with the scenario table's parameters as keyword arguments.
+Registration hooks receive a ``register(kind, factory, params=None)`` callback. ``params``
+is the kind's parameter schema, a :class:`cambrain.core.Params` (pydantic) model; without
+one, a ``Params`` attribute of the factory, else a schema derived from the factory's
+signature, is used (:mod:`cambrain.core.params`). The factory is called with the validated
+values of the scenario table's parameters as keyword arguments. ``docs/plugins.md`` has a
+section and an example for each hook, headed by its signature (a test compares them).
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ REGISTRATION_HOOKS = {
 
 @hookspec
 def cambrain_register_behaviors(register):
-    """Register behaviour module kinds: ``register(kind, factory)``; factory(**params) -> Module."""
+    """Register behaviour module kinds: ``register(kind, factory, params=Schema)``;
+    ``factory(**params) -> Module``."""
 
 
 @hookspec
