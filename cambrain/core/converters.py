@@ -1,9 +1,10 @@
-"""Strict converters for the parameters of plugin kinds (attrs fields).
+"""Strict converters for the fields of plugin components (attrs), for Python callers.
 
-``converter=float`` reads ``true`` as 1.0 and ``"800"`` as 800.0: a scenario's typo would
-run with a value nobody wrote. These accept only what TOML means by the type (a bool is not
-a number; an integer-valued float is not an integer) and name the field in the message, so
-the core reports it under the parameter's key.
+A scenario's parameters are checked against the kind's declared schema
+(:mod:`cambrain.core.params`) before a factory runs; these guard a component made directly
+in Python, where ``converter=float`` would read ``true`` as 1.0 and ``"800"`` as 800.0.
+They accept only what TOML means by the type (a bool is not a number; an integer-valued
+float is not an integer) and name the field in the message.
 """
 
 from __future__ import annotations

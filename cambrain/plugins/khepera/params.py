@@ -1,10 +1,6 @@
-"""Validation of the scenario ``[backend]`` parameters, with plain ValueError messages.
-
-The core turns a ValueError into a ScenarioError naming the key, so messages here say what
-was wrong and what is allowed, nothing more. A message starts with the parameter's key
-inside the backend's table (``noise.ir must be ...``) so that the core can name it in full
-(``backend.noise.ir``).
-"""
+"""The parameters of backend kind ``khepera``: their schema (:class:`KheperaParams`, which
+a scenario's ``[backend]`` table is checked against) and the checks the simulator makes
+when it is built directly in Python (plain ValueError messages naming the parameter)."""
 
 from __future__ import annotations
 
