@@ -62,6 +62,15 @@ def test_one_check_reports_all_five_problems_of_a_file(tmp_path, capsys):
     assert "did you mean 'speed'?" in lines[3]
 
 
+def test_run_stops_at_the_same_list(tmp_path, capsys):
+    path = five_errors_file(tmp_path)
+    assert main(["run", str(path), "--no-rerun", "--steps", "5"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert [line.split("': ")[0] for line in captured.err.splitlines()] == [
+        f"error: {path}: key '{key}" for key in FIVE_PROBLEMS]
+
+
 def test_the_five_problems_are_one_scenario_errors_in_the_files_order(tmp_path):
     with pytest.raises(ScenarioErrors) as e:
         load_scenario(five_errors_file(tmp_path), registry=Registry())

@@ -1,5 +1,8 @@
 """``cambrain check SCENARIO``: validate a scenario, build it and try its first step.
 
+Validation reports every problem of the file at once (the format's and each kind's
+parameter schema, ``cambrain.core.scenario``), one ``error:`` line each, exit 2.
+
 Building finds what every factory refuses; the dry step finds what only a live component
 can: a sensor on a reading it cannot compute, a module whose first command is beyond the
 robot, an arbiter that cannot decide. So what passes ``check`` does not fail at step 0 of
