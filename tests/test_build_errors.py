@@ -120,7 +120,7 @@ def test_a_task_parameter_of_the_wrong_type():
         instantiate(factory, {"steps": "abc"}, "task")
     assert e.value.key == "task.steps"
     assert e.value.detail == ("expected an integer, got string 'abc'; allowed: 1 <= value "
-                              "<= 100000 (steps per episode)")
+                              "<= 100,000 (steps per episode)")
 
 
 def test_validator_messages_are_kept_under_the_parameters_key():
@@ -132,7 +132,7 @@ def test_validator_messages_are_kept_under_the_parameters_key():
     with pytest.raises(ScenarioError) as err:
         instantiate(factory, {"starts": 0, "steps": 10}, "task")
     assert err.value.key == "task.starts"
-    assert err.value.detail == ("0 is out of range: expected 1 <= value <= 1000 (episodes "
+    assert err.value.detail == ("0 is out of range: expected 1 <= value <= 1,000 (episodes "
                                 "per individual)")
 
 

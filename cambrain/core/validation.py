@@ -15,6 +15,8 @@ where a number is wanted), lists stay lists.
 from __future__ import annotations
 
 import difflib
+import importlib.metadata as md
+import os
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -26,6 +28,24 @@ from pydantic.fields import FieldInfo
 
 from .errors import ScenarioError
 from .limits import COMPONENT_NAME, COMPONENT_NAME_RULE, FILE_NAME, FILE_NAME_RULE, join_key
+
+
+def _unreadable_entry_points() -> bool:
+    """Whether an installed distribution's entry_points.txt cannot be read. Pydantic reads
+    every distribution's entry points for its own plugins when the first model is made and
+    does not survive such a file; cambrain's registry reports it as a load failure instead
+    (``cambrain plugins``), so pydantic's plugins are then turned off (its documented
+    ``PYDANTIC_DISABLE_PLUGINS``), not the whole program."""
+    for dist in md.distributions():
+        try:
+            dist.entry_points  # noqa: B018 (reading is the test)
+        except Exception:
+            return True
+    return False
+
+
+if "PYDANTIC_DISABLE_PLUGINS" not in os.environ and _unreadable_entry_points():
+    os.environ["PYDANTIC_DISABLE_PLUGINS"] = "__all__"
 
 _SHOWN = 60  # characters of a value shown in a message
 
@@ -147,8 +167,8 @@ def _field_type(root: Any, loc: Sequence[Any]) -> tuple[Any, list[Any]] | None:
 
 
 def _num(value: float) -> str:
-    """A bound as a message shows it: integers exactly, floats short (1e+09, 0.001)."""
-    return str(value) if isinstance(value, int) else f"{value:g}"
+    """A bound as a message shows it: integers exactly (100,000), floats short (1e+09)."""
+    return f"{value:,}" if isinstance(value, int) else f"{value:g}"
 
 
 def range_text(metadata: Sequence[Any]) -> str | None:
@@ -273,7 +293,8 @@ def problems(exc: ValidationError, root: type[BaseModel], prefix: str = "", *,
             message = f"{value!r} is out of range: " \
                       f"expected {rng}{_unit(metadata)}"
         elif kind in ("too_short", "too_long"):
-            if key and (annotation is list or typing.get_origin(annotation) is list):
+            lo, hi = _length(metadata)
+            if lo is not None and lo == hi:  # a fixed length: [x, y], [x, y, w, h]
                 message = f"expected {wanted(annotation, metadata)}, got {describe(value)}"
             else:
                 n = ctx.get("min_length")

@@ -13,7 +13,7 @@ SIMPLE = str(ARENAS / "simple.toml")
 CASES = [
     HostileCase("masm max_cycles beyond its bound", (
         "check", SIMPLE, "--set", "arbiter.max_cycles=10000000000"),
-        expect=("1 <= value <= 1000",)),
+        expect=("1 <= value <= 1,000",)),
     HostileCase("wheel base of 1e-300 mm", (
         "check", SIMPLE, "--set", "backend.wheel_base=1e-300"), expect=("wheel_base", "mm")),
     HostileCase("a speed that would tunnel through walls", (

@@ -225,7 +225,7 @@ TYPES = [
     set_case("arena size as a table", "arena.size={w = 1000, h = 1000}",
              expect=("arena.size", "expected a list of 2 numbers")),
     set_case("preconditions a string", "behaviors.going_straight.preconditions='nothing_around'",
-             expect=("expected a list of names",)),
+             expect=("expected a list of strings, got string 'nothing_around'",)),
     set_case("start heading a boolean", "robot.start.heading=true",
              expect=("robot.start.heading", "boolean")),
     set_case("arena a list", "arena=[]", expect=("key 'arena'", "expected a table")),
