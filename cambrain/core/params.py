@@ -161,18 +161,16 @@ def check(schema: type[BaseModel], params: Mapping[str, Any], key: str,
         return key, (f"unknown parameter '{name}' ({accepts})"
                      f"{did_you_mean(name, [*allowed, *format_keys])}")
 
+    def missing(table_key: str, name: Any) -> tuple[str, str] | None:
+        if table_key != key:  # a nested table's key: the default words
+            return None
+        allowed = ", ".join(field_names(schema))
+        return key, f"required parameter '{name}' is missing (this kind accepts: {allowed})"
+
     try:
         model = schema.model_validate(dict(params))
     except ValidationError as exc:
-        errors = problems(exc, schema, key, unknown=unknown)
-        for e in errors:  # a missing parameter: say which the kind takes
-            if e.detail == "required key is missing" and e.key and e.key != key:
-                name = e.key.rsplit(".", 1)[-1]
-                allowed = ", ".join(field_names(schema))
-                errors[errors.index(e)] = ScenarioError(
-                    f"required parameter '{name}' is missing (this kind accepts: {allowed})",
-                    key=key)
-        return {}, errors
+        return {}, problems(exc, schema, key, unknown=unknown, missing=missing)
     values = model.model_dump(by_alias=True, exclude_unset=True)
     values = {k: values[k] for k in params if k in values} | dict(model.model_extra or {})
     return values, _too_large(values, key)

@@ -251,11 +251,12 @@ _RANGE_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_e
 
 
 def problems(exc: ValidationError, root: type[BaseModel], prefix: str = "", *,
-             unknown: Any = None) -> list[ScenarioError]:
+             unknown: Any = None, missing: Any = None) -> list[ScenarioError]:
     """One ScenarioError per error of ``exc`` (validating ``root``), keys under ``prefix``.
 
     ``unknown(table_key, name, allowed) -> (key, message)`` words an unknown key (kinds'
-    parameters say ``unknown parameter``); the default says ``unknown key``.
+    parameters say ``unknown parameter``); the default says ``unknown key``. Likewise
+    ``missing(table_key, name) -> (key, message) | None`` words a missing required key.
     """
     out: list[ScenarioError] = []
     for error in exc.errors(include_url=False):
@@ -279,7 +280,11 @@ def problems(exc: ValidationError, root: type[BaseModel], prefix: str = "", *,
         found = _field_type(root, loc)
         annotation, metadata = found if found else (None, [])
         ctx = error.get("ctx") or {}
-        if kind == "missing":
+        worded = missing(_key(prefix, loc[:-1]), loc[-1]) if kind == "missing" and \
+            missing is not None and loc else None
+        if worded is not None:
+            key, message = worded
+        elif kind == "missing":
             message = "required key is missing"
         elif kind == "string_pattern_mismatch" and ctx.get("pattern") in _RULES:
             message = (f"name {show(value) if isinstance(value, str) else describe(value)} "
