@@ -23,6 +23,7 @@ from cambrain.core import (
 )
 from cambrain.core.json_schema import scenario_json_schema
 from cambrain.core.params import check, derive
+from cambrain.core.scenario import check_parameters
 from cambrain.core.validation import Integer, Number
 from tests.conftest import ARENAS
 
@@ -265,3 +266,13 @@ def test_a_nested_bad_key_is_named_with_its_full_path():
     _values, errors = check(_Steps, {"steps": [1]}, "task")
     assert [(e.key, e.detail) for e in errors] == [
         ("task.steps", "expected an integer, got list [1]; allowed: 1 <= value <= 10")]
+
+
+def test_a_parsed_scenario_is_checked_against_a_registry_in_python(tmp_path):
+    from cambrain.core import parse_scenario
+    raw = tomllib.loads(five_errors_file(tmp_path).read_text())
+    raw["scenario"]["dt"] = 0.1
+    raw["arena"]["lamps"][0]["reach"] = 600
+    with pytest.raises(ScenarioErrors) as e:
+        check_parameters(parse_scenario(raw), Registry())
+    assert [p.key for p in e.value.errors] == list(FIVE_PROBLEMS)[2:]

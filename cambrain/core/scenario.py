@@ -16,10 +16,6 @@ from pydantic import TypeAdapter, ValidationError
 from .arena import Arena, BatterySpec, Box, Circle, Lamp, RobotSpec
 from .errors import ScenarioError, raise_all
 from .limits import (
-    COMPONENT_NAME,
-    COMPONENT_NAME_RULE,
-    FILE_NAME,
-    FILE_NAME_RULE,
     MAX_DEPTH,
     MAX_FILE_BYTES,
     MAX_PARAMETER,
@@ -492,17 +488,6 @@ def _spec(table: Component, key: str) -> ComponentSpec:
 
 def _numbers_text(values: Iterable[float]) -> str:
     return f"[{', '.join(f'{v:g}' for v in values)}]"
-
-
-def check_name(name: str, key: str, *, file_name: bool = False) -> str:
-    """A scenario name (part of a file name) or a component name (part of entity paths,
-    CSV columns and ``--set`` keys) must follow its rule in :mod:`.limits`."""
-    pattern, rule = (FILE_NAME, FILE_NAME_RULE) if file_name else (COMPONENT_NAME,
-                                                                   COMPONENT_NAME_RULE)
-    if not isinstance(name, str) or not pattern.fullmatch(name):
-        what = describe(name) if not isinstance(name, str) else show(name)
-        raise ScenarioError(f"name {what} is not allowed: use {rule}", key=key)
-    return name
 
 
 def _one_per_key(errors: list[ScenarioError]) -> list[ScenarioError]:
