@@ -73,7 +73,8 @@ def test_bad_task_and_params_exit_2(tmp_path):
     assert out.returncode == 2 and "unknown task kind 'juggling'" in out.stderr
     assert "avoid_obstacle" in out.stderr and "Traceback" not in out.stderr
     out = evolve("--param", "space=[2, 2]", cwd=tmp_path)
-    assert out.returncode == 2 and "space must be" in out.stderr
+    assert out.returncode == 2 and "--param space[0]: 2 is out of range: expected value >= 4" \
+        in out.stderr
     out = evolve("--param", "colour=red", cwd=tmp_path)
     assert out.returncode == 2 and "unknown parameter 'colour'" in out.stderr
     out = evolve("--resume", "nope.npz", cwd=tmp_path)

@@ -34,7 +34,7 @@ FIVE_PROBLEMS = {  # key -> (what the file says, a fragment of what the schema a
     "scenario.dt": ("5", "0.001 <= value <= 1"),
     "arena.lamps[0].reach": ('"far"', "expected a number, got string 'far'; allowed: "
                                       "1 <= value <= 1e+07 (mm)"),
-    "sensors.light_low.reduce": ('"median"', "'median' is not one of: max, min, mean"),
+    "sensors.light_low.reduce": ('"median"', "'median' is not one of: 'max', 'min', 'mean'"),
     "behaviors.going_straight": (None, "unknown parameter 'sped'"),
     "arbiter.pi": ("-1", "-1 is out of range: expected 0 < value <= 1e+12"),
 }

@@ -307,7 +307,7 @@ def problems(exc: ValidationError, root: type[BaseModel], prefix: str = "", *,
                     if kind == "too_long" else \
                     f"at least {n} {'entry is' if n == 1 else 'entries are'} needed"
         elif kind == "literal_error":
-            choices = ", ".join(map(str, typing.get_args(annotation))) if found else \
+            choices = ", ".join(map(repr, typing.get_args(annotation))) if found else \
                 ctx.get("expected", "")
             message = f"{show(value)} is not one of: {choices}"
         elif kind == "finite_number":

@@ -43,6 +43,7 @@ import serial
 
 from cambrain.core.arena import Arena, RobotSpec
 from cambrain.core.battery import Battery
+from cambrain.core.errors import ParameterError
 from cambrain.core.spec import Action, BackendSpec, Fact, GeometryKey, Reading
 from cambrain.core.types import MotorCommand, Percept, Pose
 
@@ -101,7 +102,10 @@ class KheperaSerialBackend:
                  light_region_radius: float | None = None,
                  reconnect_wait: float = 0.2) -> None:
         self.arena, self.robot, self.dt = arena, robot, float(dt)
-        self.port = check_port(port)
+        try:
+            self.port = check_port(port)
+        except ValueError as exc:  # a path or URL the schema cannot judge
+            raise ParameterError(str(exc), key="port") from None
         if baud not in BAUD_RATES or isinstance(baud, bool):
             raise ValueError(f"baud must be one of {', '.join(map(str, BAUD_RATES))}, "
                              f"got {baud!r}")
