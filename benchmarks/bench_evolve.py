@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from cambrain.core.executors import make_executor
-from cambrain.plugins.codi.evolve import evaluate_population
+from cambrain.evolution.ga import evaluate_population
 from cambrain.plugins.codi.tasks import AvoidObstacle
 
 

@@ -11,8 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cambrain.core.executors import InlineExecutor
-from cambrain.plugins.codi.checkpoint import CheckpointError, load_checkpoint
-from cambrain.plugins.codi.evolve import Evolution, GAConfig, next_population
+from cambrain.evolution.checkpoint import CheckpointError, load_checkpoint
+from cambrain.evolution.ga import Evolution, GAConfig, next_population
 
 
 @attrs.frozen

@@ -11,8 +11,8 @@ import time
 import numpy as np
 import pytest
 
+from cambrain.evolution.checkpoint import load_checkpoint
 from cambrain.plugins.codi import load_module
-from cambrain.plugins.codi.checkpoint import load_checkpoint
 
 ARGS = ["avoid_obstacle", "--population", "8", "--generations", "6", "--seed", "4",
         "--chunk", "4", "--param", "steps=30", "--param", "starts=2"]
@@ -106,8 +106,8 @@ def test_resume_refuses_a_checkpoint_from_another_training_arena(uninterrupted, 
     scenario file) makes an old checkpoint a different task."""
     import attrs
 
+    from cambrain.evolution.ga import Evolution
     from cambrain.plugins.codi import tasks
-    from cambrain.plugins.codi.evolve import Evolution
 
     cwd, _ = uninterrupted
     ckpt = cwd / "runs" / "avoid_obstacle-seed4.ckpt.npz"

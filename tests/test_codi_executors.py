@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from cambrain.core.executors import InlineExecutor, make_executor
-from cambrain.plugins.codi.evolve import Evolution, GAConfig
+from cambrain.evolution.ga import Evolution, GAConfig
 from cambrain.plugins.codi.tasks import AvoidObstacle
 
 TASK = AvoidObstacle(steps=25, starts=2)

@@ -26,11 +26,14 @@ from cambrain.plugins.codi import (
     spike_trains,
 )
 from cambrain.plugins.codi.image import COLOURS
+from cambrain.plugins.khepera.spec import khepera_spec
+
+SPEC = khepera_spec()  # the modules read the backend's declaration, here the Khepera's
 
 
 def context(base_dir: Path) -> BuildContext:
     return BuildContext(arena=Arena(1000, 1000), robot=RobotSpec(100, 100, 0.0), dt=0.1,
-                        seed=1, base_dir=base_dir)
+                        seed=1, base_dir=base_dir, spec=SPEC)
 
 
 def percept(ir=0, light=500) -> Percept:
@@ -56,10 +59,25 @@ def test_bernoulli_rate_coding_is_seeded():
 
 def test_stimulus_and_speed_mapping():
     io = IOMapping.default((16, 16), reading="light")
-    assert np.allclose(io.stimulus(np.array([500, 275, 50, 20])), [0, 0.5, 1, 1])
+    assert np.allclose(io.stimulus(np.array([500, 275, 50, 20]), SPEC.reading("light")),
+                       [0, 0.5, 1, 1])
     io = IOMapping.default((16, 16), steps_per_action=10, rate_full=0.5)
     assert np.allclose(io.speeds(np.array([[0, 5], [10, 2]]), 80), [[-80, 80], [80, -16]])
-    assert np.allclose(IOMapping.default((16, 16)).stimulus(np.array([0, 1023])), [0, 1])
+    assert np.allclose(IOMapping.default((16, 16)).stimulus(np.array([0, 1023]),
+                                                            SPEC.reading("ir")), [0, 1])
+
+
+def test_a_controller_takes_its_limits_from_the_spec_only():
+    """No robot's numbers in the codi plugin: without the backend's reading and speed limit
+    a controller is refused, with a message that says what it needs."""
+    g = grow(random_chromosomes(np.random.default_rng(0), 1, (16, 16), 0.1),
+             IOMapping.default((16, 16)))
+    with pytest.raises(ValueError, match=r"reading 'ir'.*backend's declaration"):
+        Controller(g, max_speed=None, reading=None)
+    with pytest.raises(ValueError, match="take reading 'ir', not 'light'"):
+        Controller(g, max_speed=80, reading=SPEC.reading("light"))
+    io = IOMapping.default((16, 16), reading="light")
+    assert io.pick({"ir": 1, "light": 2}) == 2
 
 
 def test_io_mapping_validates():
@@ -72,12 +90,12 @@ def test_io_mapping_validates():
 def test_controller_is_batched_and_bounded():
     rng = np.random.default_rng(0)
     g = grow(random_chromosomes(rng, 5, (16, 16), 0.1), IOMapping.default((16, 16)))
-    ctl = Controller(g, max_speed=80)
+    ctl = Controller(g, max_speed=80, reading=SPEC.reading("ir"))
     ctl.reset()
     speeds = [ctl.act(rng.integers(0, 1024, (5, 8))) for _ in range(20)]
     v = np.stack(speeds)
     assert v.shape == (20, 5, 2) and np.abs(v).max() <= 80
-    silent = Controller(g)
+    silent = Controller(g, max_speed=SPEC.max_speed, reading=SPEC.reading("ir"))
     assert np.allclose(silent.act(np.zeros((5, 8))), -80)  # no input -> no spike -> full back
 
 

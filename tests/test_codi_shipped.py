@@ -14,6 +14,7 @@ from cambrain.plugins.codi.assess import (
     random_codi,
     start_poses,
 )
+from cambrain.plugins.khepera.spec import khepera_spec
 
 from .conftest import ARENAS
 
@@ -35,9 +36,9 @@ def avoid_results():
     poses = start_poses(arena, n, seed=0)
     baseline = default_registry().factory("behaviors", "avoid_obstacle")
     return {
-        "evolved": assess("evolved", codi_policy(module, n), arena, poses, steps, seed=0),
-        "baseline": assess("baseline", module_policy(baseline, n), arena, poses, steps, seed=0),
-        "random": assess("random", random_codi(module, n, seed=0), arena, poses, steps, seed=0),
+        "evolved": assess("evolved", codi_policy(module), arena, poses, steps, seed=0),
+        "baseline": assess("baseline", module_policy(baseline), arena, poses, steps, seed=0),
+        "random": assess("random", random_codi(module, seed=0), arena, poses, steps, seed=0),
     }
 
 
@@ -57,11 +58,13 @@ def test_evolved_avoidance_rarely_touches_and_keeps_moving(avoid_results):
 def test_evolved_avoidance_turns_away_from_a_close_obstacle_ahead_or_aside(sensors):
     """The module shipped before ignored the left sensors and grazed what they saw."""
     module = load_shipped("avoid_obstacle")
-    policy = codi_policy(module, 1)
+    spec = khepera_spec()
+    policy = codi_policy(module)(spec, 1)
     ir = np.full((1, 8), 3.0)
     ir[0, sensors] = 1023.0
-    left, right = np.mean([policy(ir, ir)[0] for _ in range(20)][5:], axis=0)
-    free = np.mean([codi_policy(module, 1)(ir * 0, ir)[0] for _ in range(5)], axis=0)
+    left, right = np.mean([policy({"ir": ir})[0] for _ in range(20)][5:], axis=0)
+    free = np.mean([codi_policy(module)(spec, 1)({"ir": ir * 0})[0] for _ in range(5)],
+                   axis=0)
     assert free[0] > 70 and free[1] > 70  # cruises when nothing is seen
     assert left - right > 100, (left, right)  # turns on the spot, right (no stalling)
 
@@ -79,7 +82,7 @@ def test_evolved_light_following_reaches_the_lamp_from_most_starts():
     d = ((cand[:, 0] - lamp.x) ** 2 + (cand[:, 1] - lamp.y) ** 2) ** 0.5
     poses = cand[(d > 250) & (d < lamp.reach)][:10]
     module = load_shipped("follow_light")
-    evolved = assess("evolved", codi_policy(module, len(poses)), arena, poses, 500, seed=3)
-    rnd = assess("random", random_codi(module, len(poses), seed=3), arena, poses, 500, seed=3)
+    evolved = assess("evolved", codi_policy(module), arena, poses, 500, seed=3)
+    rnd = assess("random", random_codi(module, seed=3), arena, poses, 500, seed=3)
     assert evolved.reached >= 0.6, evolved
     assert evolved.reached > rnd.reached

@@ -53,8 +53,7 @@ KHEPERA_NUMBERS = re.compile(
 KHEPERA_HOMES = ("cambrain/plugins/khepera/", "cambrain/plugins/khepera_serial/")
 #: Files another branch is changing now (issue 10 leaves them for that round); each still
 #: holds Khepera numbers, listed in the report. Remove an entry when its file is fixed.
-NOT_YET = ("cambrain/plugins/codi/tasks.py", "cambrain/plugins/codi/assess.py",
-           "cambrain/plugins/codi/evolve.py")
+NOT_YET: tuple[str, ...] = ()
 
 
 def _source_files():

@@ -17,7 +17,7 @@ from pathlib import Path
 import psutil
 import pytest
 
-from cambrain.plugins.codi.checkpoint import CheckpointError, load_checkpoint
+from cambrain.evolution.checkpoint import CheckpointError, load_checkpoint
 
 from .conftest import ARENAS
 from .net import unavailable

@@ -1,4 +1,7 @@
-"""``cambrain evolve TASK``: evolve a CoDi module for a fitness task, checkpointed."""
+"""``cambrain evolve TASK``: evolve a module for a fitness task, checkpointed.
+
+Parsing and printing only: the GA, the task contract and checkpoints are
+:mod:`cambrain.evolution`'s."""
 
 from __future__ import annotations
 
@@ -8,7 +11,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -16,6 +18,14 @@ from cambrain.core import CambrainError, ScenarioError, default_registry
 from cambrain.core.executors import DASK_LOST_AFTER
 from cambrain.core.factories import accepted_parameters, instantiate
 from cambrain.core.scenario import parse_override
+from cambrain.evolution import (
+    CheckedTask,
+    Evolution,
+    GAConfig,
+    load_checkpoint,
+    save_fitness_plot,
+    saved_config,
+)
 
 from .output import check_plot_path, check_writable, console, err_console, print_json
 from .sweep_cmd import same_file
@@ -70,21 +80,15 @@ def _check_task(name: str, task: Any, config: Any) -> None:
     """What evaluating the task builds, built once now: too many robots, or a parameter
     the simulator refuses (``max_speed = 1e12``), is an error naming it, not a traceback
     at the first generation."""
-    from cambrain.plugins.khepera import KheperaBatch, Noise
-
     starts = getattr(task, "starts", 1)
     if config.population * starts > MAX_ROBOTS:
         raise CambrainError(f"evolve {name}: --population {config.population:,} x --param "
                             f"starts={starts:,} = {config.population * starts:,} robots; at "
                             f"most {MAX_ROBOTS:,} are simulated at once")
-    if not hasattr(task, "io"):  # a plugin's task: it checks its own parameters
+    if not isinstance(task, CheckedTask):  # it checks its parameters when it evaluates
         return
     try:
-        task.io()
-        arena = task.arena()
-        task.start_poses(arena, np.random.default_rng(0))
-        KheperaBatch(arena, 1, noise=Noise(task.noise_ir, task.noise_light, 0.0),
-                     max_speed=task.max_speed)
+        task.check(config.population)
     except (ValueError, CambrainError) as exc:
         message = " ".join(str(exc).split())
         param = next((p for p in sorted(task.describe(), key=len, reverse=True)
@@ -101,9 +105,6 @@ def _given(args: argparse.Namespace) -> dict[str, Any]:
 def _start(args: argparse.Namespace) -> tuple[Any, Any]:
     """A new run, or one resumed from its checkpoint (whose settings win; flags that
     contradict them are an error)."""
-    from cambrain.plugins.codi.checkpoint import load_checkpoint
-    from cambrain.plugins.codi.evolve import GAConfig, saved_config
-
     params = dict(parse_override(p) for p in args.params)
     if not args.resume:
         try:
@@ -230,8 +231,6 @@ def _evolve(args: argparse.Namespace, evo: Any, checkpoint: Path, replace: bool)
 
 
 def run(args: argparse.Namespace) -> int:
-    from cambrain.plugins.codi.evolve import Evolution
-
     task, config = _start(args)
     _check_task(args.task, task, config)
     out = Path(args.out or f"runs/{args.task}-seed{config.seed}.json")
@@ -255,8 +254,7 @@ def run(args: argparse.Namespace) -> int:
         "fitness": result.best_fitness, "generations": config.generations,
         "population": config.population, "task_params": task.describe()})
     if args.plot:
-        from cambrain.plugins.codi.fitness_plot import plot_fitness
-        plot_fitness(result, args.plot)
+        save_fitness_plot(result, args.plot)
     summary = {**result.to_dict(), "module": str(out), "checkpoint": str(checkpoint)}
     if args.json:
         print_json(summary)

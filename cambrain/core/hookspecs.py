@@ -18,6 +18,7 @@ REGISTRATION_HOOKS = {
     "cambrain_register_sensors": "sensors",
     "cambrain_register_goals": "goals",
     "cambrain_register_tasks": "tasks",
+    "cambrain_register_batched_backends": "batched_backends",
 }
 
 
@@ -34,6 +35,13 @@ def cambrain_register_arbiters(register):
 @hookspec
 def cambrain_register_backends(register):
     """Register backend kinds: factory(arena=, robot=, dt=, **params) -> Backend."""
+
+
+@hookspec
+def cambrain_register_batched_backends(register):
+    """Register the batched form of backend kinds, under the backend's kind name:
+    factory(arena=, dt=, seed=, **params) -> :class:`~cambrain.core.batched.BatchedBackend`
+    (``params``: the kind's ``[backend]`` table). Evolution tasks get their simulator here."""
 
 
 @hookspec

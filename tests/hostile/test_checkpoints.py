@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cambrain.plugins.codi.checkpoint import _digest
-from cambrain.plugins.codi.evolve import Evolution, GAConfig
+from cambrain.evolution.checkpoint import _digest
+from cambrain.evolution.ga import Evolution, GAConfig
 from cambrain.plugins.codi.tasks import AvoidObstacle
 
 from .harness import HostileCase, cambrain, run_case

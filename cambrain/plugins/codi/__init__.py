@@ -28,7 +28,7 @@ def cambrain_register_behaviors(register):
 
 @hookimpl
 def cambrain_register_tasks(register):
-    from .tasks import AvoidObstacle, FollowLight  # the tasks need the Khepera backend
+    from .tasks import AvoidObstacle, FollowLight  # imported when a task is asked for
 
     register("avoid_obstacle", AvoidObstacle)
     register("follow_light", FollowLight)

@@ -9,22 +9,36 @@ recharge area.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from importlib import resources
 from pathlib import Path
 
 import attrs
 import numpy as np
 
-from cambrain.core import Arena, Percept, default_registry, load_scenario
-from cambrain.plugins.khepera import KheperaBatch, Noise, random_free_poses
+from cambrain.core import (
+    Arena,
+    BackendSpec,
+    BuildContext,
+    Percept,
+    RobotSpec,
+    default_registry,
+    load_scenario,
+)
+from cambrain.core.batched import BatchedBackend, make_batched
 
 from .chromosome import random_chromosomes
 from .controller import Controller
 from .module_file import ModuleFile, load_shipped
-from .tasks import floreano_mondada
+from .tasks import floreano_mondada, proximity, wheel_speeds
 
-#: readings (ir [N, 8], light [N, 8], battery placeholder) -> wheel speeds [N, 2]
-Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]
+#: named readings (each ``[N, ...]``) -> wheel speeds [N, 2]
+Act = Callable[[Mapping[str, np.ndarray]], np.ndarray]
+#: (the backend's spec, number of robots) -> an :data:`Act` driving that many robots
+Policy = Callable[[BackendSpec, int], Act]
+#: The scenarios of the figures in docs/codi.md, shipped with the package (their arenas
+#: are those of ``arenas/chaotic.toml`` and ``arenas/simple.toml``; a test keeps them so).
+ARENAS = "shipped/arenas"
 
 
 @attrs.frozen
@@ -39,60 +53,91 @@ class Assessment:
     fitness: float             # Floreano-Mondada fitness, mean over robot-steps
 
 
-def codi_policy(module: ModuleFile, n: int, max_speed: float = 80.0) -> Policy:
-    ctl = Controller.for_module(module, copies=n, max_speed=max_speed)
-    ctl.reset(np.random.default_rng(0))
-    return lambda ir, light: ctl.act(ctl.io.pick(ir, light))
+def codi_policy(module: ModuleFile, seed: int = 0) -> Policy:
+    """A module file driving every robot (its wheel speeds at the backend's limit)."""
+    def make(spec: BackendSpec, n: int) -> Act:
+        ctl = Controller.for_module(module, spec, copies=n)
+        ctl.reset(np.random.default_rng(seed))
+        return lambda readings: ctl.act(ctl.io.pick(readings))
+
+    return make
 
 
-def module_policy(make: Callable[[], object], n: int) -> Policy:
-    """A per-robot programmed module (e.g. the Braitenberg baselines) over a batch."""
-    modules = [make() for _ in range(n)]
-    for m in modules:
-        m.reset(np.random.default_rng(0))
+def module_policy(make_module: Callable[[], object]) -> Policy:
+    """A per-robot programmed module (e.g. the Braitenberg baselines) over a batch, bound
+    to the backend's spec as a scenario's build would."""
+    def make(spec: BackendSpec, n: int) -> Act:
+        context = BuildContext(arena=Arena(1000.0, 1000.0), robot=RobotSpec(0.0, 0.0, 0.0),
+                               dt=0.1, seed=0, base_dir=Path.cwd(), spec=spec)
+        modules = [make_module() for _ in range(n)]
+        for m in modules:
+            m.bind(context)
+            m.reset(np.random.default_rng(0))
 
-    def act(ir: np.ndarray, light: np.ndarray) -> np.ndarray:
-        out = np.empty((n, 2))
-        for i, m in enumerate(modules):
-            c = m.act(Percept(readings={"ir": ir[i], "light": light[i]}, battery=1.0,
-                              battery_max=1.0))
-            out[i] = (c.left, c.right)
-        return out
+        def act(readings: Mapping[str, np.ndarray]) -> np.ndarray:
+            out = np.empty((n, 2))
+            for i, m in enumerate(modules):
+                c = m.act(Percept(readings={k: v[i] for k, v in readings.items()},
+                                  battery=1.0, battery_max=1.0))
+                out[i] = (c.left, c.right)
+            return out
 
-    return act
+        return act
+
+    return make
 
 
-def random_codi(like: ModuleFile, n: int, seed: int = 0) -> Policy:
+def random_codi(like: ModuleFile, seed: int = 0) -> Policy:
     """A random chromosome of the same shape and density as ``like`` (the null model)."""
     density = float(like.chromosome.seed.mean())
     chrom = random_chromosomes(np.random.default_rng(seed), 1, like.chromosome.space,
                                neuron_density=max(density, 0.01))
-    return codi_policy(attrs.evolve(like, chromosome=chrom), n)
+    return codi_policy(attrs.evolve(like, chromosome=chrom))
+
+
+def batched(arena: Arena, seed: int = 0, backend: str = "khepera") -> BatchedBackend:
+    """The batched backend the assessments drive, with its default noise and speed limit."""
+    return make_batched(backend, arena=arena, seed=seed)
 
 
 def assess(name: str, policy: Policy, arena: Arena, poses: np.ndarray, steps: int,
-           seed: int = 0, reach_radius: float = 150.0, max_speed: float = 80.0) -> Assessment:
+           seed: int = 0, reach_radius: float = 150.0,
+           backend: str = "khepera") -> Assessment:
     n = len(poses)
-    batch = KheperaBatch(arena, n, noise=Noise(), max_speed=max_speed, seed=seed)
-    obs = batch.reset(poses)
+    batch = batched(arena, seed, backend)
+    spec = batch.spec()
+    max_speed = spec.max_speed
+    act = policy(spec, n)
+    step = batch.reset(poses)
     contact = onsets = 0
     was = np.zeros(n, bool)
     reached = np.zeros(n, bool)
     speed = fitness = 0.0
     for _ in range(steps):
-        obs = batch.step(np.clip(policy(obs.ir, obs.light), -max_speed, max_speed))
-        contact += int(obs.collided.sum())
-        onsets += int((obs.collided & ~was).sum())
-        was = obs.collided
-        reached |= obs.distance_to_light < reach_radius
-        speed += float(np.clip(obs.wheel_speeds.mean(axis=1), 0, max_speed).mean())
-        fitness += float(floreano_mondada(obs.wheel_speeds, obs.ir, max_speed).mean())
+        step = batch.step(np.clip(act(step.readings), -max_speed, max_speed))
+        collided = step.facts["collided"] > 0.0
+        wheels = wheel_speeds(step)
+        contact += int(collided.sum())
+        onsets += int((collided & ~was).sum())
+        was = collided
+        reached |= step.facts["distance_to_light"] < reach_radius
+        speed += float(np.clip(wheels.mean(axis=1), 0, max_speed).mean())
+        fitness += float(floreano_mondada(wheels, proximity(step, spec), max_speed).mean())
+    batch.close()
     return Assessment(name, n, steps, contact / (n * steps), 1000 * onsets / (n * steps),
                       speed / steps, float(reached.mean()), fitness / steps)
 
 
-def start_poses(arena: Arena, n: int, seed: int) -> np.ndarray:
-    return random_free_poses(arena, n, np.random.default_rng(seed), clearance=20.0)
+def start_poses(arena: Arena, n: int, seed: int, backend: str = "khepera") -> np.ndarray:
+    return batched(arena, seed, backend).free_poses(n, np.random.default_rng(seed),
+                                                    clearance=20.0)
+
+
+def shipped_arena(name: str) -> Arena:
+    """The arena of a scenario shipped for the assessment (``chaotic``, ``simple``)."""
+    with resources.as_file(resources.files(__package__).joinpath(ARENAS, f"{name}.toml")) \
+            as path:
+        return load_scenario(path).arena
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -103,29 +148,34 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--robots", type=int, default=20)
     p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--arenas", default=str(Path(__file__).parents[3] / "arenas"))
+    p.add_argument("--arenas", metavar="FOLDER",
+                   help="take chaotic.toml and simple.toml from FOLDER (default: the copies "
+                        "shipped with cambrain)")
     args = p.parse_args(argv)
-    chaotic = load_scenario(Path(args.arenas) / "chaotic.toml").arena
-    simple = load_scenario(Path(args.arenas) / "simple.toml").arena
+    if args.arenas:
+        chaotic = load_scenario(Path(args.arenas) / "chaotic.toml").arena
+        simple = load_scenario(Path(args.arenas) / "simple.toml").arena
+    else:
+        chaotic, simple = shipped_arena("chaotic"), shipped_arena("simple")
     avoid, light = load_shipped("avoid_obstacle"), load_shipped("follow_light")
     n = args.robots
     rows = []
     poses = start_poses(chaotic, n, args.seed)
-    rows += [assess("avoid_obstacle: evolved CoDi", codi_policy(avoid, n), chaotic, poses,
+    rows += [assess("avoid_obstacle: evolved CoDi", codi_policy(avoid), chaotic, poses,
                     args.steps, args.seed),
-             assess("avoid_obstacle: Braitenberg", module_policy(AvoidObstacle, n), chaotic,
+             assess("avoid_obstacle: Braitenberg", module_policy(AvoidObstacle), chaotic,
                     poses, args.steps, args.seed),
-             assess("avoid_obstacle: random CoDi", random_codi(avoid, n, args.seed), chaotic,
+             assess("avoid_obstacle: random CoDi", random_codi(avoid, args.seed), chaotic,
                     poses, args.steps, args.seed)]
     lamp = simple.lamps[0]
     cand = start_poses(simple, 20 * n, args.seed)
     d = np.hypot(cand[:, 0] - lamp.x, cand[:, 1] - lamp.y)
     lposes = cand[(d > 250) & (d < lamp.reach)][:n]
-    rows += [assess("follow_light: evolved CoDi", codi_policy(light, n), simple, lposes,
+    rows += [assess("follow_light: evolved CoDi", codi_policy(light), simple, lposes,
                     args.steps, args.seed),
-             assess("follow_light: Braitenberg", module_policy(FollowLight, n), simple, lposes,
+             assess("follow_light: Braitenberg", module_policy(FollowLight), simple, lposes,
                     args.steps, args.seed),
-             assess("follow_light: random CoDi", random_codi(light, n, args.seed), simple,
+             assess("follow_light: random CoDi", random_codi(light, args.seed), simple,
                     lposes, args.steps, args.seed)]
     print("| module | robots x steps | collision rate | collisions / 1000 steps | "
           "forward speed (mm/s) | reached the lamp | F&M fitness |")

@@ -12,6 +12,8 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
+from cambrain.evolution.ga import crossover_segments
+
 from .directions import n_directions
 
 SEED_BIT = 6
@@ -96,15 +98,6 @@ def random_chromosomes(rng: np.random.Generator, population: int, space: tuple[i
     seg = random_segments(rng, (population, int(np.prod(space))), len(space),
                           neuron_density, inhibitory_fraction)
     return Chromosome.from_segments(seg, space)
-
-
-def crossover_segments(a: np.ndarray, b: np.ndarray,
-                       points: int | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """One-point crossover of rows ``a[i]``, ``b[i]`` (segment arrays ``[pairs, n]``) at
-    ``points[i]``: child 1 is ``a`` before the cut and ``b`` after it, child 2 the converse."""
-    pts = np.broadcast_to(np.asarray(points, dtype=np.intp), (len(a),))
-    take_a = np.arange(a.shape[1])[None, :] < pts[:, None]
-    return np.where(take_a, a, b), np.where(take_a, b, a)
 
 
 def crossover(a: Chromosome, b: Chromosome,

@@ -10,33 +10,41 @@ import math
 
 import numpy as np
 
-from cambrain.core.spec import Reading
+from cambrain.core.spec import BackendSpec, Reading
 
 from .gather import network
 from .growth import Grown, grow
-from .io_mapping import IOMapping, default_reading, spike_trains
+from .io_mapping import IOMapping, spike_trains
 from .module_file import ModuleFile
 
 
 class Controller:
     """A grown population plus its I/O mapping; keeps signalling and rate-coding state.
 
-    ``reading`` is the declared reading the inputs take (its range scales them) and
-    ``max_speed`` the wheel-speed limit (mm/s); both default to the Khepera's (see
-    :func:`.io_mapping.default_reading`), for callers that drive its batch directly.
+    ``reading`` is the backend's declaration of the reading the inputs take (its range
+    scales them) and ``max_speed`` the speed of a fully driven wheel (the backend's limit,
+    ``spec.max_speed``, unless a module asks for less): both come from the backend's spec,
+    so no robot's numbers are written here.
     """
 
-    def __init__(self, grown: Grown, *, threshold: int = 2, max_speed: float | None = None,
-                 reading: Reading | None = None) -> None:
+    def __init__(self, grown: Grown, *, threshold: int = 2, max_speed: float | None,
+                 reading: Reading | None) -> None:
         if grown.io is None:
             raise ValueError("a Controller needs a population grown with an IOMapping")
         self.io: IOMapping = grown.io
-        self.reading = reading or default_reading(self.io.reading)
+        if reading is None or max_speed is None:
+            raise ValueError(f"the module's inputs take reading '{self.io.reading}': give the "
+                             "controller the backend's declaration of it and its speed limit "
+                             "(a scenario's backend spec)")
+        if reading.name != self.io.reading:
+            raise ValueError(f"the module's inputs take reading '{self.io.reading}', not "
+                             f"'{reading.name}'")
+        self.reading = reading
         if self.reading.size != len(self.io.inputs):
             raise ValueError(f"the module has {len(self.io.inputs)} inputs but reading "
                              f"'{self.reading.name}' has {self.reading.size} values")
         self.network = network(grown, threshold)
-        self.max_speed = float(_default_speed() if max_speed is None else max_speed)
+        self.max_speed = float(max_speed)
         if not 0 < self.max_speed < math.inf:
             raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
         self.population = grown.population
@@ -44,13 +52,16 @@ class Controller:
         self.reset()
 
     @classmethod
-    def for_module(cls, module: ModuleFile, copies: int = 1,
+    def for_module(cls, module: ModuleFile, spec: BackendSpec, copies: int = 1,
                    max_speed: float | None = None) -> Controller:
-        """A module file grown once and driving ``copies`` robots."""
+        """A module file grown once and driving ``copies`` robots of the backend ``spec``
+        declares (``max_speed``: default the spec's limit)."""
         grown = grow(module.chromosome, module.io, torus=module.torus)
         if copies != 1:
             grown = grown.take(np.zeros(copies, dtype=np.intp))
-        return cls(grown, threshold=module.threshold, max_speed=max_speed)
+        return cls(grown, threshold=module.threshold,
+                   max_speed=spec.max_speed if max_speed is None else max_speed,
+                   reading=spec.reading(module.io.reading))
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Clear signals, accumulators and rate-coding phases; ``rng`` drives Bernoulli coding."""
@@ -71,9 +82,3 @@ class Controller:
         self.last_counts = fired.sum(axis=0)
         return io.speeds(self.last_counts, self.max_speed)
 
-
-def _default_speed() -> float:
-    """The Khepera's limit, for a controller made without a backend (see the class)."""
-    from cambrain.plugins.khepera.robot import MAX_SPEED
-
-    return MAX_SPEED

@@ -17,6 +17,7 @@ a stimulus slow or reverse a wheel, which is what Braitenberg-style reflexes nee
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, Literal
 
 import attrs
@@ -25,14 +26,6 @@ import numpy as np
 from cambrain.core.spec import Reading
 
 from .limits import MAX_STEPS_PER_ACTION
-
-
-def default_reading(name: str) -> Reading:
-    """The reading a mapping scales by when no backend declared one: the Khepera's, for
-    the evolution tasks and ``assess`` (which drive the Khepera batch directly)."""
-    from cambrain.plugins.khepera.spec import READINGS
-
-    return next(r for r in READINGS if r.name == name)
 
 Cell = tuple[int, ...]
 
@@ -99,14 +92,15 @@ class IOMapping:
         """Fancy index (one int array per space axis) for ``array[:, *index]``."""
         return tuple(np.array(axis, dtype=np.intp) for axis in zip(*cells, strict=True))
 
-    def pick(self, ir: np.ndarray, light: np.ndarray) -> np.ndarray:
-        """The readings this mapping's inputs take, out of both sensor rings."""
-        return ir if self.reading == "ir" else light
+    def pick(self, readings: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The array this mapping's inputs take, out of the named readings (a Percept's or
+        a batch step's)."""
+        return readings[self.reading]
 
-    def stimulus(self, readings: np.ndarray, spec: Reading | None = None) -> np.ndarray:
+    def stimulus(self, readings: np.ndarray, spec: Reading) -> np.ndarray:
         """Readings ``[..., n_inputs]`` -> stimulus in [0, 1] (1 = close obstacle / bright),
-        scaled by ``spec``, the declared reading (default: :func:`default_reading`)."""
-        return (spec or default_reading(self.reading)).stimulus(readings)
+        scaled by ``spec``, the backend's declaration of the reading."""
+        return spec.stimulus(readings)
 
     def speeds(self, counts: np.ndarray, max_speed: float) -> np.ndarray:
         """Output spike counts over one control step ``[P, 2]`` -> wheel speeds (mm/s)."""

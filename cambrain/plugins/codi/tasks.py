@@ -1,10 +1,12 @@
-"""Fitness tasks for evolving CoDi modules on the Khepera, evaluated in batched mode.
+"""Fitness tasks for evolving CoDi modules, evaluated in batched mode.
 
 Each individual drives one simulated robot from each of several start poses, all at once
-in one :class:`~cambrain.plugins.khepera.KheperaBatch`; its fitness is the mean over
-those episodes. Start poses depend only on the generation's seed (every individual of a
-generation meets the same starts); sensor noise depends on (seed, chunk), so a fitness
-value never depends on which executor computed it.
+in one batched backend (``backend``, default ``khepera``, obtained through the registry:
+:mod:`cambrain.core.batched`); its fitness is the mean over those episodes. Every limit
+(the reading's range, the wheel-speed limit) is the backend spec's. Start poses depend
+only on the generation's seed (every individual of a generation meets the same starts);
+sensor noise depends on (seed, chunk), so a fitness value never depends on which executor
+computed it.
 """
 
 from __future__ import annotations
@@ -18,9 +20,8 @@ from typing import Any
 import attrs
 import numpy as np
 
-from cambrain.core import Arena, Box, Circle, Lamp, load_scenario
-from cambrain.plugins.khepera import KheperaBatch, Noise, random_free_poses
-from cambrain.plugins.khepera.world import WorldArrays
+from cambrain.core import Arena, BackendSpec, Box, CambrainError, Circle, Lamp, load_scenario
+from cambrain.core.batched import BatchedBackend, BatchStep, make_batched
 
 from .chromosome import Chromosome, mutate, random_segments
 from .controller import Controller
@@ -100,13 +101,38 @@ def _fraction(instance: Any, attribute: attrs.Attribute, value: float) -> None:
         raise ValueError(f"{attribute.name} must be in [0, 1], got {value}")
 
 
-def floreano_mondada(wheel_speeds: np.ndarray, ir: np.ndarray, max_speed: float) -> np.ndarray:
+def floreano_mondada(wheel_speeds: np.ndarray, proximity: np.ndarray,
+                     max_speed: float) -> np.ndarray:
     """Per robot ``V (1 - sqrt(dv)) (1 - i)``: forward speed, straightness and clearance,
-    each normalised to [0, 1] (see :class:`AvoidObstacle`)."""
+    each normalised to [0, 1] (see :class:`AvoidObstacle`); ``proximity`` [N] is i, the
+    nearest obstacle's stimulus in [0, 1] (:func:`proximity`)."""
     w = wheel_speeds / max_speed
     v = np.clip(w.mean(axis=1), 0.0, 1.0)
     dv = np.clip(np.abs(w[:, 0] - w[:, 1]) / 2.0, 0.0, 1.0)
-    return v * (1.0 - np.sqrt(dv)) * (1.0 - ir.max(axis=1) / 1023.0)
+    return v * (1.0 - np.sqrt(dv)) * (1.0 - proximity)
+
+
+def proximity(step: BatchStep, spec: BackendSpec, reading: str = "ir") -> np.ndarray:
+    """Each robot's highest ``reading`` value as a stimulus in [0, 1] (its declared range)."""
+    return spec.reading(reading).stimulus(step.readings[reading].max(axis=1))
+
+
+def wheel_speeds(step: BatchStep) -> np.ndarray:
+    """The wheel speeds [N, 2] actually driven (facts ``speed_left``, ``speed_right``)."""
+    return np.column_stack([step.facts["speed_left"], step.facts["speed_right"]])
+
+
+@attrs.frozen(eq=False)
+class Room:
+    """Where one evaluation happens: the arena, its batched backend and the backend's spec."""
+
+    arena: Arena
+    backend: BatchedBackend
+    spec: BackendSpec
+
+    @property
+    def max_speed(self) -> float:
+        return self.spec.max_speed
 
 
 @attrs.frozen
@@ -127,12 +153,16 @@ class CoDiTask:
     #: motion noise (docs/khepera.md); 0 by default, as the modules shipped before it
     noise_translation: float = attrs.field(default=0.0, converter=float, validator=_fraction)
     noise_rotation: float = attrs.field(default=0.0, converter=float, validator=_fraction)
-    max_speed: float = attrs.field(default=80.0, converter=float, validator=_at_least(1.0))
+    #: mm/s; None: the backend's limit (its spec's ``action.max_speed``)
+    max_speed: float | None = attrs.field(default=None, converter=attrs.converters.optional(
+        float), validator=attrs.validators.optional(_at_least(1.0)))
     input_rate: float = attrs.field(default=1.0, converter=float, validator=_fraction)
     busy_speed: float = attrs.field(default=-1.0, converter=float)
     collision_penalty: float = attrs.field(default=3.0, converter=float,
                                            validator=_at_least(0.0))
     scenario: str | None = None
+    #: the batched backend kind the task trains on (``cambrain plugins`` lists them)
+    backend: str = "khepera"
 
     name = "codi"
     reading = "ir"
@@ -158,42 +188,63 @@ class CoDiTask:
         """The parameters, plus a fingerprint of the arena: a checkpoint made in another
         room (an edited scenario or training arena) must not be resumed as this one."""
         d = attrs.asdict(self)
+        if d["backend"] == "khepera":  # the default, left out: older checkpoints resume
+            del d["backend"]
         d["space"] = list(self.space)
         d["arena_sha"] = hashlib.sha256(repr(self.arena()).encode()).hexdigest()[:16]
         return d
 
+    def check(self, population: int) -> None:
+        """Build what an evaluation builds, once, so that a parameter the backend or the
+        arena refuses is an error now (``ValueError`` naming it), not in a worker."""
+        self.io()
+        room = self.room()
+        self.start_poses(room, np.random.default_rng(0))
+
+    def room(self) -> Room:
+        """The arena and a batched backend of kind ``backend`` in it, with this task's
+        noise and speed limit (the backend's own limit if ``max_speed`` is None)."""
+        arena = self.arena()
+        noise = {"ir": self.noise_ir, "light": self.noise_light, "wheels": 0.0,
+                 "translation": self.noise_translation, "rotation": self.noise_rotation}
+        speed = {} if self.max_speed is None else {"max_speed": self.max_speed}
+        try:
+            backend = make_batched(self.backend, arena=arena, noise=noise, **speed)
+        except CambrainError as exc:  # an unknown kind: name the parameter
+            raise ValueError(f"backend {exc}") from None
+        return Room(arena, backend, backend.spec())
+
     def evaluate(self, genomes: np.ndarray, seed: int, stream: int) -> np.ndarray:
         n = len(genomes)
-        arena = self.arena()
-        starts = self.start_poses(arena, np.random.default_rng([seed, 1]))
+        room = self.room()
+        starts = self.start_poses(room, np.random.default_rng([seed, 1]))
         k = len(starts)
-        grown = grow(Chromosome.from_segments(genomes, self.space), self.io())
+        io = self.io()
+        grown = grow(Chromosome.from_segments(genomes, self.space), io)
         ctl = Controller(grown.take(np.repeat(np.arange(n), k)), threshold=self.threshold,
-                         max_speed=self.max_speed)
-        noise = Noise(self.noise_ir, self.noise_light, 0.0, self.noise_translation,
-                      self.noise_rotation)
-        batch = KheperaBatch(arena, n * k, noise=noise, max_speed=self.max_speed)
+                         max_speed=room.max_speed, reading=room.spec.reading(io.reading))
         seeds = np.random.SeedSequence([seed, 2, stream]).spawn(n * k)
         tiled = np.tile(starts, (n, 1))
-        obs = batch.reset(tiled, seeds)
+        step = room.backend.reset(tiled, seeds)
         score = np.zeros(n * k)
         for _ in range(self.steps):
-            speeds = self.drive(ctl.act(ctl.io.pick(obs.ir, obs.light)), obs)
-            obs = batch.step(speeds)
-            score += self.step_fitness(obs, arena, tiled)
+            speeds = self.drive(ctl.act(io.pick(step.readings)), step)
+            step = room.backend.step(speeds)
+            score += self.step_fitness(step, room, tiled)
+        room.backend.close()
         return (score / self.steps).reshape(n, k).mean(axis=1)
 
     # --- task specifics ------------------------------------------------------------------
-    def drive(self, speeds: np.ndarray, obs: Any) -> np.ndarray:
+    def drive(self, speeds: np.ndarray, step: BatchStep) -> np.ndarray:
         """The wheel speeds [N, 2] applied, given the modules' ``speeds`` (theirs here)."""
         return speeds
 
-    def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
+    def step_fitness(self, step: BatchStep, room: Room, starts: np.ndarray) -> np.ndarray:
         """Each robot's score for one step; ``starts`` [N, 3] are the episodes' starts."""
         raise NotImplementedError
 
-    def start_poses(self, arena: Arena, rng: np.random.Generator) -> np.ndarray:
-        return random_free_poses(arena, self.starts, rng, clearance=20.0)
+    def start_poses(self, room: Room, rng: np.random.Generator) -> np.ndarray:
+        return room.backend.free_poses(self.starts, rng, clearance=20.0)
 
     def arena(self) -> Arena:
         if self.scenario is None:
@@ -221,13 +272,14 @@ class AvoidObstacle(CoDiTask):
 
     V is the forward speed (mean of the two wheels, negative counted as 0) over the
     maximum, dv the absolute wheel-speed difference over twice the maximum, i the highest
-    IR reading over 1023; all in [0, 1]. Moving fast, straight, and far from obstacles
-    scores; spinning in place or hugging walls does not. The penalty is ours: with the
-    Khepera's short IR range (about 45 mm) the plain formula pays a fast robot more for
-    its speed than it costs it to graze a wall now and then. A small penalty (3) still
-    lets evolution settle on a module that turns away only from obstacles ahead and
-    right and grazes those on its left; at 100 one graze costs more than any speed can
-    earn back over an episode, and evolution wires the left sensors in as well.
+    IR reading as a stimulus (its share of the declared range); all in [0, 1]. Moving
+    fast, straight, and far from obstacles scores; spinning in place or hugging walls does
+    not. The penalty is ours: with the Khepera's short IR range (about 45 mm) the plain
+    formula pays a fast robot more for its speed than it costs it to graze a wall now and
+    then. A small penalty (3) still lets evolution settle on a module that turns away
+    only from obstacles ahead and right and grazes those on its left; at 100 one graze
+    costs more than any speed can earn back over an episode, and evolution wires the left
+    sensors in as well.
 
     ``crossed = true`` swaps the two output cells, so that each side's IR inputs lie next
     to the wheel they must brake to turn away (left obstacle: brake the right wheel).
@@ -243,7 +295,7 @@ class AvoidObstacle(CoDiTask):
     wheels go at ``handoff_speed`` (going straight, 60 mm/s). The network runs every step
     either way (under the network it is not stepped while another behaviour drives).
     ``turn_away`` > 0 adds per step ``turn_away x (l - r) x t``, l and r the highest IR
-    reading on the left (sensors 0-2) and the right (3-5) over 1023, t the turn rate
+    reading on the left (sensors 0-2) and the right (3-5) over the IR range, t the turn rate
     (left wheel minus right over twice the maximum, > 0 turning right): turning away from
     the nearer side earns, turning into it costs. A reflex that always turns one way turns
     into a wall on that side and, in a passage under the network, U-turns at every
@@ -268,29 +320,32 @@ class AvoidObstacle(CoDiTask):
         io = super().io()
         return attrs.evolve(io, outputs=io.outputs[::-1]) if self.crossed else io
 
-    def drive(self, speeds: np.ndarray, obs: Any) -> np.ndarray:
+    def drive(self, speeds: np.ndarray, step: BatchStep) -> np.ndarray:
         if self.handoff <= 0.0:
             return speeds
-        clear = obs.ir.max(axis=1) <= self.handoff
+        clear = step.readings["ir"].max(axis=1) <= self.handoff
         return np.where(clear[:, None], self.handoff_speed, speeds)
 
-    def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
-        score = (floreano_mondada(obs.wheel_speeds, obs.ir, self.max_speed)
-                 - self.collision_penalty * obs.collided)
+    def step_fitness(self, step: BatchStep, room: Room, starts: np.ndarray) -> np.ndarray:
+        wheels, collided = wheel_speeds(step), step.facts["collided"] > 0.0
+        score = (floreano_mondada(wheels, proximity(step, room.spec), room.max_speed)
+                 - self.collision_penalty * collided)
         if self.turn_away > 0.0:
-            side = (obs.ir[:, 0:3].max(axis=1) - obs.ir[:, 3:6].max(axis=1)) / 1023.0
-            turn = (obs.wheel_speeds[:, 0] - obs.wheel_speeds[:, 1]) / (2.0 * self.max_speed)
+            ir, declared = step.readings["ir"], room.spec.reading("ir")
+            side = ((ir[:, 0:3].max(axis=1) - ir[:, 3:6].max(axis=1))
+                    / (declared.high - declared.low))
+            turn = (wheels[:, 0] - wheels[:, 1]) / (2.0 * room.max_speed)
             score = score + self.turn_away * side * np.clip(turn, -1.0, 1.0)
         if self.escape > 0.0:
-            d = np.hypot(*(obs.pose[:, :2] - starts[:, :2]).T)
+            d = np.hypot(*(step.pose[:, :2] - starts[:, :2]).T)
             score = score + self.escape * np.minimum(d / self.escape_distance, 1.0)
         return score
 
-    def start_poses(self, arena: Arena, rng: np.random.Generator) -> np.ndarray:
+    def start_poses(self, room: Room, rng: np.random.Generator) -> np.ndarray:
         if self.start_clearance_max <= 0.0:
-            return super().start_poses(arena, rng)
-        poses = random_free_poses(arena, 64 * self.starts, rng, clearance=20.0)
-        clear = WorldArrays.from_arena(arena).clearance(poses[:, :2])
+            return super().start_poses(room, rng)
+        poses = room.backend.free_poses(64 * self.starts, rng, clearance=20.0)
+        clear = room.backend.clearance(poses[:, :2])
         ok = poses[clear < self.start_clearance_max]
         if len(ok) < self.starts:
             raise ValueError(f"fewer than {self.starts} free starts within "
@@ -320,18 +375,20 @@ class FollowLight(CoDiTask):
     name = "follow_light"
     reading = "light"
 
-    def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
-        reach = self.fitness_range or arena.lamps[0].reach
-        close = np.clip(1.0 - obs.distance_to_light / reach, 0.0, 1.0)
+    def step_fitness(self, step: BatchStep, room: Room, starts: np.ndarray) -> np.ndarray:
+        reach = self.fitness_range or room.arena.lamps[0].reach
+        distance, collided = step.facts["distance_to_light"], step.facts["collided"] > 0.0
+        close = np.clip(1.0 - distance / reach, 0.0, 1.0)
         if self.goal_bonus > 0.0:
-            close = close + self.goal_bonus * (obs.distance_to_light < self.goal_radius)
-        return close * (~obs.collided) - self.collision_penalty * obs.collided
+            close = close + self.goal_bonus * (distance < self.goal_radius)
+        return close * (~collided) - self.collision_penalty * collided
 
-    def start_poses(self, arena: Arena, rng: np.random.Generator) -> np.ndarray:
+    def start_poses(self, room: Room, rng: np.random.Generator) -> np.ndarray:
+        arena = room.arena
         if not arena.lamps:
             raise ValueError("follow_light needs an arena with a lamp")
         lamp = arena.lamps[0]
-        poses = random_free_poses(arena, 64 * self.starts, rng, clearance=20.0)
+        poses = room.backend.free_poses(64 * self.starts, rng, clearance=20.0)
         d = np.hypot(poses[:, 0] - lamp.x, poses[:, 1] - lamp.y)
         near = self.start_near or 0.4 * lamp.reach
         far = self.start_far or 0.9 * lamp.reach

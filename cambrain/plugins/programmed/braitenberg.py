@@ -23,12 +23,11 @@ _FRONT = 45.0  # degrees: a sensor this close to straight ahead watches the way
 
 
 def _reading(context: BuildContext | None, name: str) -> Reading:
-    """The declared reading ``name``; outside a scenario (no context) the Khepera's, which
-    these baselines were written for (``cambrain.plugins.khepera.spec``)."""
+    """The backend's declaration of reading ``name`` (its range and sensor poses)."""
     reading = None if context is None else context.reading(name)
     if reading is None:
-        from cambrain.plugins.khepera.spec import READINGS  # unbound use: assess.py
-        reading = next(r for r in READINGS if r.name == name)
+        raise ValueError(f"this module reads '{name}' as the backend declares it: bind it "
+                         "with a build context that carries the backend's spec")
     if reading.poses is None or len(reading.shape) != 1:
         raise ValueError(f"reading '{name}' declares no sensor poses; this module steers "
                          "by where its sensors point")

@@ -16,7 +16,7 @@ right format; each array's header (dtype, shape) accounts for exactly the bytes 
 it. Only then is anything built from the file. Whatever is wrong is one
 :class:`CheckpointError` naming the file and the fault, in time and memory bounded by the
 file's size. Whether the *contents* agree with the run (shapes, history, settings) is for
-:meth:`~cambrain.plugins.codi.evolve.Evolution.resume` to check.
+:meth:`~cambrain.evolution.Evolution.resume` to check.
 """
 
 from __future__ import annotations

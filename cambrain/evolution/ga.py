@@ -1,4 +1,4 @@
-"""The genetic algorithm that evolves CoDi chromosomes (or any byte-segment genome).
+"""The genetic algorithm that evolves CoDi chromosomes, or any genome of byte segments.
 
 A generation: evaluate everyone; keep the better half unchanged (truncation selection,
 which is also the elitism); fill the other half with children of random pairs of the
@@ -18,31 +18,13 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import attrs
 import numpy as np
 
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from .chromosome import crossover_segments
-
-
-@runtime_checkable
-class EvolutionTask(Protocol):
-    """What the GA needs of a fitness task (tasks are picklable: they travel to workers)."""
-
-    name: str
-
-    @property
-    def genome_length(self) -> int: ...
-
-    def random_genomes(self, rng: np.random.Generator, n: int) -> np.ndarray: ...
-
-    def mutate(self, genomes: np.ndarray, rate: float, rng: np.random.Generator) -> np.ndarray: ...
-
-    def evaluate(self, genomes: np.ndarray, seed: int, stream: int) -> np.ndarray: ...
-
-    def describe(self) -> dict[str, Any]: ...
+from .task import EvolutionTask
 
 
 def _differences(saved: dict[str, Any], given: dict[str, Any]) -> str:
@@ -133,6 +115,15 @@ def evaluate_population(task: EvolutionTask, population: np.ndarray, generation_
     if fitness.shape != (len(population),) or not np.all(np.isfinite(fitness)):
         raise ValueError(f"task '{task.name}' returned bad fitness values: {fitness[:8]}...")
     return fitness
+
+
+def crossover_segments(a: np.ndarray, b: np.ndarray,
+                       points: int | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One-point crossover of rows ``a[i]``, ``b[i]`` (genomes ``[pairs, n]``) at
+    ``points[i]``: child 1 is ``a`` before the cut and ``b`` after it, child 2 the converse."""
+    pts = np.broadcast_to(np.asarray(points, dtype=np.intp), (len(a),))
+    take_a = np.arange(a.shape[1])[None, :] < pts[:, None]
+    return np.where(take_a, a, b), np.where(take_a, b, a)
 
 
 def _generation_seed(seed: int, generation: int) -> int:
