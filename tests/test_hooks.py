@@ -17,6 +17,7 @@ import pytest
 from cambrain.core import (
     Decision,
     MotorCommand,
+    PluginError,
     Registry,
     StepRecord,
     build,
@@ -179,6 +180,60 @@ def test_cambrain_register_tasks():
     assert reg.factory("tasks", "count_to_ten")(steps=3).steps == 3
     info = next(i for i in reg.plugins() if i.kinds.get("tasks") == ("count_to_ten",))
     assert "cambrain_register_tasks" in info.hooks
+
+
+def test_cambrain_register_batched_backends():
+    """A batched form of the point robot, under its kind name; tasks get it through the
+    registry (``make_batched``) and it declares the single robot's spec."""
+    from cambrain.core.batched import BatchedBackend, BatchStep, make_batched
+    from tests.plugin_fixtures import PointRobot
+
+    class PointBatch:
+        def __init__(self, arena, dt=0.1, seed=0, max_speed=80.0):
+            self.dt, self.arena = dt, arena
+            self._spec = PointRobot(arena, None, dt, max_speed).spec()
+
+        def spec(self):
+            return self._spec
+
+        def free_poses(self, n, rng, clearance=5.0):
+            return np.column_stack([rng.uniform(10, 90, (n, 2)), np.zeros(n)])
+
+        def clearance(self, xy):
+            return np.full(len(xy), 10.0)
+
+        def reset(self, starts, seeds=None):
+            self.pose = np.array(starts, float)
+            return self._step()
+
+        def step(self, commands):
+            v = np.clip(commands, -self._spec.max_speed, self._spec.max_speed).mean(axis=1)
+            self.pose[:, 0] += v * self.dt
+            return self._step()
+
+        def close(self):
+            pass
+
+        def _step(self):
+            n = len(self.pose)
+            return BatchStep({r.name: np.zeros((n, *r.shape)) for r in self._spec.readings},
+                             self.pose.copy(), {f: np.zeros(n) for f in self._spec.fact_names})
+
+    class P:
+        @hookimpl
+        def cambrain_register_batched_backends(self, register):
+            register("point", PointBatch)
+
+    reg = registry_with(P())
+    batch = make_batched("point", arena=parse_scenario(point_scenario_raw()).arena,
+                         registry=reg, max_speed=40.0)
+    assert isinstance(batch, BatchedBackend) and batch.spec().max_speed == 40.0
+    step = batch.reset(batch.free_poses(3, np.random.default_rng(0)))
+    step = batch.step(np.full((3, 2), 100.0))
+    assert set(step.readings) == {"ir", "light"} and step.n == 3
+    assert "khepera" in reg.known("batched_backends")
+    with pytest.raises(PluginError, match=r"unknown batched_backend kind 'sonar'.*khepera"):
+        make_batched("sonar", arena=batch.arena, registry=reg)
 
 
 def test_cambrain_run_started():

@@ -38,7 +38,7 @@ def _side_weights(reading: Reading, profile: tuple[np.ndarray, np.ndarray]
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Weights of the left-side and right-side sensors looking ahead (|axis| <= 90 deg),
     the mask of the front sensors and of those looking back."""
-    y, axis = reading.poses[:, 1], (reading.poses[:, 2] + 180.0) % 360.0 - 180.0
+    y, axis = reading.poses[:, 1], (reading.poses[:, 2] + 180) % 360 - 180  # in [-180, 180)
     ahead = np.abs(axis) <= 90.0
     w = np.where(ahead, np.interp(np.abs(axis), *profile), 0.0)
     return (np.where(y > 0, w, 0.0), np.where(y < 0, w, 0.0),
