@@ -185,11 +185,14 @@ class CoDiTask:
         return mutate(chrom, rate, rng, self.neuron_density, self.inhibitory_fraction).segments()
 
     def describe(self) -> dict[str, Any]:
-        """The parameters, plus a fingerprint of the arena: a checkpoint made in another
-        room (an edited scenario or training arena) must not be resumed as this one."""
+        """The parameters (``max_speed``: the one trained at), plus a fingerprint of the
+        arena: a checkpoint made in another room (an edited scenario or training arena)
+        must not be resumed as this one."""
         d = attrs.asdict(self)
         if d["backend"] == "khepera":  # the default, left out: older checkpoints resume
             del d["backend"]
+        if d["max_speed"] is None:  # the limit it trains at: the backend's
+            d["max_speed"] = self.room().max_speed
         d["space"] = list(self.space)
         d["arena_sha"] = hashlib.sha256(repr(self.arena()).encode()).hexdigest()[:16]
         return d
