@@ -66,7 +66,7 @@ def test_the_codi_tasks_keep_the_task_contract():
     described = task.describe()  # as before the move: older checkpoints still resume
     assert "backend" not in described and described["max_speed"] == 80.0
     assert AvoidObstacle(backend="other", max_speed=50).describe()["backend"] == "other"
-    with pytest.raises(ValueError, match="backend unknown batched_backend kind 'other'"):
+    with pytest.raises(ValueError, match="backend 'other': unknown batched_backend kind"):
         AvoidObstacle(backend="other").check(4)
 
 

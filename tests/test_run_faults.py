@@ -194,7 +194,11 @@ def test_a_stopped_sweep_keeps_every_finished_run(tmp_path, sig, code, pool):
                  "--out", "r.csv", "--json", *extra, cwd=tmp_path)
     time.sleep(6.0)  # imports, then some runs finish (each run takes well under a second)
     assert proc.poll() is None, "the sweep ended too early for the test"
-    assert out_csv.read_text() == "an earlier sweep\n"  # nothing half-written meanwhile
+    # nothing half-written meanwhile: the earlier file, or a whole one of this sweep's rows
+    # (it is rewritten atomically while the sweep runs, so that --resume has them)
+    so_far = out_csv.read_text()
+    assert so_far == "an earlier sweep\n" or [
+        int(r["seed"]) for r in sweep_rows(out_csv)] == list(range(seeds))
     stopped_at = time.monotonic()
     proc.send_signal(sig)
     rc, out, err = finish(proc)

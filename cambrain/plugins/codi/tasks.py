@@ -11,6 +11,7 @@ computed it.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import numbers
@@ -192,7 +193,8 @@ class CoDiTask:
         if d["backend"] == "khepera":  # the default, left out: older checkpoints resume
             del d["backend"]
         if d["max_speed"] is None:  # the limit it trains at: the backend's
-            d["max_speed"] = self.room().max_speed
+            with contextlib.suppress(ValueError, CambrainError):  # check() says what is wrong
+                d["max_speed"] = self.room().max_speed
         d["space"] = list(self.space)
         d["arena_sha"] = hashlib.sha256(repr(self.arena()).encode()).hexdigest()[:16]
         return d
@@ -214,7 +216,7 @@ class CoDiTask:
         try:
             backend = make_batched(self.backend, arena=arena, noise=noise, **speed)
         except CambrainError as exc:  # an unknown kind: name the parameter
-            raise ValueError(f"backend {exc}") from None
+            raise ValueError(f"backend '{self.backend}': {exc}") from None
         return Room(arena, backend, backend.spec())
 
     def evaluate(self, genomes: np.ndarray, seed: int, stream: int) -> np.ndarray:
