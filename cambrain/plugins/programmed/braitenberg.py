@@ -36,12 +36,11 @@ _FRONT = 45.0  # degrees: a sensor this close to straight ahead watches the way
 
 
 def _reading(context: BuildContext | None, name: str) -> Reading:
-    """The declared reading ``name``; outside a scenario (no context) the Khepera's, which
-    these baselines were written for (``cambrain.plugins.khepera.spec``)."""
+    """The backend's declaration of reading ``name`` (its range and sensor poses)."""
     reading = None if context is None else context.reading(name)
     if reading is None:
-        from cambrain.plugins.khepera.spec import READINGS  # unbound use: assess.py
-        reading = next(r for r in READINGS if r.name == name)
+        raise ValueError(f"this module reads '{name}' as the backend declares it: bind it "
+                         "with a build context that carries the backend's spec")
     if reading.poses is None or len(reading.shape) != 1:
         raise ValueError(f"reading '{name}' declares no sensor poses; this module steers "
                          "by where its sensors point")
@@ -52,7 +51,7 @@ def _side_weights(reading: Reading, profile: tuple[np.ndarray, np.ndarray]
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Weights of the left-side and right-side sensors looking ahead (|axis| <= 90 deg),
     the mask of the front sensors and of those looking back."""
-    y, axis = reading.poses[:, 1], (reading.poses[:, 2] + 180.0) % 360.0 - 180.0
+    y, axis = reading.poses[:, 1], (reading.poses[:, 2] + 180) % 360 - 180  # in [-180, 180)
     ahead = np.abs(axis) <= 90.0
     w = np.where(ahead, np.interp(np.abs(axis), *profile), 0.0)
     return (np.where(y > 0, w, 0.0), np.where(y < 0, w, 0.0),
