@@ -1,0 +1,53 @@
+"""A scenario for an environment: the file, its ``[gym]`` table and the overrides.
+
+The core's scenario format does not know a ``[gym]`` table (``cambrain check`` refuses
+it), so it is taken out before the rest is parsed; ``gym.*`` overrides apply to it, the
+others to the scenario, exactly as ``--set`` does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from cambrain.core import Scenario, ScenarioError, parse_scenario
+from cambrain.core.scenario import apply_overrides, parse_override, read_toml
+
+
+def _pairs(overrides: Iterable[str] | Mapping[str, Any]) -> list[tuple[str, Any]]:
+    if isinstance(overrides, Mapping):
+        return list(overrides.items())
+    if isinstance(overrides, str):
+        raise ScenarioError(f"overrides must be a list of 'key.path=value' strings, got the "
+                            f"string {overrides!r}")
+    return [parse_override(item) for item in overrides]
+
+
+def load(scenario: str | Path | Scenario,
+         overrides: Iterable[str] | Mapping[str, Any] = ()) -> tuple[Scenario, dict[str, Any]]:
+    """The parsed scenario and its ``[gym]`` table (``{}`` if it has none)."""
+    pairs = _pairs(overrides)
+    gym_pairs = {k.removeprefix("gym."): v for k, v in pairs if k.startswith("gym.")}
+    rest = dict((k, v) for k, v in pairs if not k.startswith("gym."))
+    if any(k == "gym" for k, _ in pairs):
+        raise ScenarioError("set the keys of the gym table one by one (gym.max_steps=...)",
+                            key="gym")
+    if isinstance(scenario, Scenario):
+        return (scenario.with_overrides(rest) if rest else scenario), \
+            apply_overrides({}, gym_pairs)
+    if not isinstance(scenario, str | Path):
+        raise ScenarioError(f"scenario must be a path to a scenario file or a Scenario, got "
+                            f"{type(scenario).__name__}")
+    path = Path(scenario)
+    raw = read_toml(path)
+    gym_table = raw.pop("gym", {})
+    try:
+        if not isinstance(gym_table, dict):
+            raise ScenarioError(f"expected a table, got {gym_table!r}", key="gym")
+        parsed = parse_scenario(raw, path=path)
+        if rest:
+            parsed = parsed.with_overrides(rest)
+        return parsed, apply_overrides(gym_table, gym_pairs)
+    except ScenarioError as exc:
+        raise exc.located(file=str(path)) from None
