@@ -44,6 +44,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "cambrain.plugins.khepera_serial",
     "cambrain.plugins.codi",
     "cambrain.plugins.rerun",
+    "cambrain.plugins.policy",
 )
 ENTRY_POINT_GROUP = "cambrain"
 CATEGORIES = tuple(hookspecs.REGISTRATION_HOOKS.values())
