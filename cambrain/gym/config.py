@@ -99,8 +99,17 @@ def _fact(name: Any, key: str, spec: BackendSpec) -> str:
     return name
 
 
-def parse_config(table: Mapping[str, Any], spec: BackendSpec, default_steps: int) -> GymConfig:
-    """The ``[gym]`` table (with the keyword arguments merged in) checked against ``spec``."""
+def parse_config(table: Mapping[str, Any], spec: BackendSpec, default_steps: int,
+                 file: str | None = None) -> GymConfig:
+    """The ``[gym]`` table (with the keyword arguments merged in) checked against ``spec``;
+    an error names ``file`` (the scenario's) and the key."""
+    try:
+        return _parse(table, spec, default_steps)
+    except ScenarioError as exc:
+        raise exc.located(file=file) from None
+
+
+def _parse(table: Mapping[str, Any], spec: BackendSpec, default_steps: int) -> GymConfig:
     t = _table(table, "gym", KEYS)
     steps = t.get("max_steps", default_steps)
     if isinstance(steps, bool) or not isinstance(steps, int) \

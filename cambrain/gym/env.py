@@ -21,13 +21,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from cambrain.core import Registry, Scenario, build
+from cambrain.core import Registry, Scenario
 from cambrain.core.interfaces import Closable
-from cambrain.core.observation import ObservationLayout
 from cambrain.core.types import Percept
 
-from .config import GymConfig, parse_config
-from .source import load
+from .config import GymConfig
+from .source import prepare
 from .spaces import action_space, observation_space
 
 #: backend seeds drawn for unseeded resets are below this (a scenario's seed limit + 1)
@@ -66,13 +65,11 @@ class ScenarioEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r}: a scenario environment does not "
                              "render (record a run with cambrain run instead)")
-        parsed, table = load(scenario, overrides)
-        self.run = build(parsed, registry)
-        self.scenario = parsed
+        prepared = prepare(scenario, overrides, registry, gym_keys)
+        self.scenario, self.run = prepared.scenario, prepared.run
         self.backend = self.run.backend
-        self.config: GymConfig = parse_config({**table, **gym_keys}, self.run.spec,
-                                              parsed.max_steps)
-        self.layout = ObservationLayout.from_spec(self.run.spec, self.config.action_units)
+        self.config: GymConfig = prepared.config
+        self.layout = prepared.layout
         self.observation_space = observation_space(self.layout)
         self.action_space = action_space(self.layout)
         self._steps = -1  # no episode yet

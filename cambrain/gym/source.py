@@ -1,4 +1,4 @@
-"""A scenario for an environment: the file, its ``[gym]`` table and the overrides.
+"""A scenario for an environment: the file, its ``[gym]`` table and the overrides, built.
 
 The core's scenario format does not know a ``[gym]`` table (``cambrain check`` refuses
 it), so it is taken out before the rest is parsed; ``gym.*`` overrides apply to it, the
@@ -11,8 +11,36 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from cambrain.core import Scenario, ScenarioError, parse_scenario
+import attrs
+
+from cambrain.core import Registry, Run, Scenario, ScenarioError, build, parse_scenario
+from cambrain.core.observation import ObservationLayout
 from cambrain.core.scenario import apply_overrides, parse_override, read_toml
+
+from .config import GymConfig, parse_config
+
+
+@attrs.frozen(eq=False)
+class Prepared:
+    """A scenario built for an environment: the run (backend, spec), the gym settings and
+    the observation layout."""
+
+    scenario: Scenario
+    run: Run
+    config: GymConfig
+    layout: ObservationLayout
+
+
+def prepare(scenario: str | Path | Scenario, overrides: Iterable[str] | Mapping[str, Any],
+            registry: Registry | None, gym_keys: Mapping[str, Any]) -> Prepared:
+    """Load and build ``scenario`` as ``cambrain run`` does (every component checked) and
+    read its gym settings (``gym_keys`` over the ``[gym]`` table)."""
+    parsed, table = load(scenario, overrides)
+    run = build(parsed, registry)
+    config = parse_config({**table, **gym_keys}, run.spec, parsed.max_steps,
+                          file=str(parsed.path) if parsed.path else None)
+    return Prepared(parsed, run, config, ObservationLayout.from_spec(run.spec,
+                                                                     config.action_units))
 
 
 def _pairs(overrides: Iterable[str] | Mapping[str, Any]) -> list[tuple[str, Any]]:

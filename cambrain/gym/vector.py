@@ -28,14 +28,12 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from cambrain.core import Registry, Scenario, build, default_registry
-from cambrain.core.observation import ObservationLayout
-from cambrain.core.run import Run
+from cambrain.core import Registry, Run, Scenario, build, default_registry
 
-from .config import GymConfig, parse_config
+from .config import GymConfig
 from .env import episode_seed
 from .fleet import BatchedFleet, Fleet, FleetStep, LockstepFleet, batched_backend, takes_mask
-from .source import load
+from .source import prepare
 from .spaces import action_space, observation_space
 
 #: the most robots one vector environment may hold (each lockstep robot is a built scenario)
@@ -55,9 +53,10 @@ def _seeds(seed: int | Sequence[int] | None, n: int) -> list[int] | None:
 
 class ScenarioVectorEnv(VectorEnv):
     """N robots of one scenario; the arguments are :class:`~cambrain.gym.ScenarioEnv`'s
-    plus ``num_envs`` and ``batched`` (None: the batched backend if there is one that can
+    plus ``num_envs``, ``batched`` (None: the batched backend if there is one that can
     reset some of its robots; False: always N single backends; True: the batched backend
-    or a ValueError saying why not)."""
+    or a ValueError saying why not) and ``batch``: a batched backend to step instead of the
+    one the registry has for the scenario's backend kind (one of your own making)."""
 
     metadata = {"render_modes": [],
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -65,7 +64,7 @@ class ScenarioVectorEnv(VectorEnv):
     def __init__(self, scenario: str | Path | Scenario, num_envs: int = 1,
                  overrides: Iterable[str] | Mapping[str, Any] = (),
                  registry: Registry | None = None, render_mode: str | None = None,
-                 batched: bool | None = None, **gym_keys: Any) -> None:
+                 batched: bool | None = None, batch: Any = None, **gym_keys: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) \
                 or not 1 <= num_envs <= MAX_ENVS:
             raise ValueError(f"num_envs must be an integer in 1..{MAX_ENVS:,}, got {num_envs!r}")
@@ -73,13 +72,11 @@ class ScenarioVectorEnv(VectorEnv):
             raise ValueError(f"render_mode {render_mode!r}: a scenario environment does not "
                              "render")
         registry = registry or default_registry()
-        parsed, table = load(scenario, overrides)
-        run = build(parsed, registry)
-        self.scenario, self.num_envs = parsed, num_envs
-        self.config: GymConfig = parse_config({**table, **gym_keys}, run.spec,
-                                              parsed.max_steps)
-        self.layout = ObservationLayout.from_spec(run.spec, self.config.action_units)
-        self.fleet: Fleet = self._fleet(run, registry, batched)
+        prepared = prepare(scenario, overrides, registry, gym_keys)
+        self.scenario, self.num_envs = prepared.scenario, num_envs
+        self.config: GymConfig = prepared.config
+        self.layout = prepared.layout
+        self.fleet: Fleet = self._fleet(prepared.run, registry, batched, batch)
         self.batched = isinstance(self.fleet, BatchedFleet)
         self.single_observation_space = observation_space(self.layout)
         self.single_action_space = action_space(self.layout)
@@ -90,10 +87,10 @@ class ScenarioVectorEnv(VectorEnv):
         self._ended = np.zeros(num_envs, dtype=bool)
         self._started = False
 
-    def _fleet(self, run: Run, registry: Registry, batched: bool | None) -> Fleet:
+    def _fleet(self, run: Run, registry: Registry, batched: bool | None, batch: Any) -> Fleet:
         n = self.num_envs
         if batched is not False:
-            batch = batched_backend(self.scenario, registry)
+            batch = batch if batch is not None else batched_backend(self.scenario, registry)
             why = (f"no plugin registers a batched form of backend kind "
                    f"'{self.scenario.backend.kind}'" if batch is None else
                    None if takes_mask(batch) else
