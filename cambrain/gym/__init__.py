@@ -23,8 +23,8 @@ except ModuleNotFoundError as exc:  # pragma: no cover - exercised in a subproce
     if exc.name != "gymnasium":
         raise
     raise ModuleNotFoundError(
-        "cambrain.gym needs gymnasium 1.0 or newer, which is not installed: "
-        "pip install 'cambrain[gym]' (or pip install 'gymnasium>=1.0')",
+        "cambrain.gym needs gymnasium 1.1 or newer, which is not installed: "
+        "pip install 'cambrain[gym]' (or pip install 'gymnasium>=1.1')",
         name="gymnasium") from None
 
 from .config import GymConfig, Reward

@@ -60,6 +60,7 @@ class ScenarioVectorEnv(VectorEnv):
 
     metadata = {"render_modes": [],
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
+    fleet: Fleet | None = None  # (None if __init__ failed: gymnasium still closes the env)
 
     def __init__(self, scenario: str | Path | Scenario, num_envs: int = 1,
                  overrides: Iterable[str] | Mapping[str, Any] = (),
@@ -76,7 +77,7 @@ class ScenarioVectorEnv(VectorEnv):
         self.scenario, self.num_envs = prepared.scenario, num_envs
         self.config: GymConfig = prepared.config
         self.layout = prepared.layout
-        self.fleet: Fleet = self._fleet(prepared.run, registry, batched, batch)
+        self.fleet = self._fleet(prepared.run, registry, batched, batch)
         self.batched = isinstance(self.fleet, BatchedFleet)
         self.single_observation_space = observation_space(self.layout)
         self.single_action_space = action_space(self.layout)
@@ -157,7 +158,8 @@ class ScenarioVectorEnv(VectorEnv):
         return obs, reward, terminated, truncated, _info(now)
 
     def close_extras(self, **kwargs: Any) -> None:
-        self.fleet.close()
+        if self.fleet is not None:
+            self.fleet.close()
 
 
 def _info(step: FleetStep) -> dict[str, np.ndarray]:
