@@ -6,7 +6,7 @@ Importing this package registers the environment id ``cambrain/Scenario-v0``::
     import gymnasium
 
     env = gymnasium.make("cambrain/Scenario-v0", scenario="arenas/simple.toml")
-    envs = gymnasium.make_vec("cambrain/Scenario-v0", num_envs=8,
+    envs = gymnasium.make_vec("cambrain/Scenario-v0", num_envs=4,
                               vectorization_mode="vector_entry_point",
                               scenario="arenas/simple.toml")
 

@@ -1,7 +1,7 @@
 """Reward, termination and episode length of a scenario environment, with their checks.
 
 They come from the scenario's ``[gym]`` table, overridden key by key by the environment's
-keyword arguments (``gymnasium.make(..., max_steps=500)``). The default is survival:
+keyword arguments (``gymnasium.make(..., max_steps=2000)``). The default is survival:
 
 - ``max_steps`` (default: the scenario's ``scenario.max_steps``): an episode is truncated
   after this many steps;
