@@ -30,9 +30,10 @@ from gymnasium.vector.utils import batch_space
 
 from cambrain.core import Registry, Run, Scenario, build, default_registry
 
+from .batched import BatchedFleet, batched_backend, takes_mask
 from .config import GymConfig
 from .env import episode_seed
-from .fleet import BatchedFleet, Fleet, FleetStep, LockstepFleet, batched_backend, takes_mask
+from .fleet import Fleet, FleetStep, LockstepFleet
 from .source import prepare
 from .spaces import action_space, observation_space
 
