@@ -46,6 +46,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "cambrain.plugins.khepera_serial",
     "cambrain.plugins.codi",
     "cambrain.plugins.rerun",
+    "cambrain.plugins.policy",
 )
 ENTRY_POINT_GROUP = "cambrain"
 #: What the core gives every backend factory besides its table's parameters (not parameters
