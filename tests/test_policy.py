@@ -124,7 +124,7 @@ def test_a_callable_that_is_not_a_string_is_refused():
     scenario = load_scenario(POLICY, overrides=[f"{KEY}=3"])
     with pytest.raises(ScenarioError) as err:
         build(scenario)
-    assert err.value.key == KEY and "must be a string" in err.value.detail
+    assert err.value.key == KEY and "expected a string" in err.value.detail
 
 
 def test_bad_action_units_are_refused():

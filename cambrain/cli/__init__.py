@@ -22,8 +22,16 @@ from typing import Any, NoReturn
 from cambrain.core import CambrainError, ScenarioError
 from cambrain.core.run import Terminated, request_stop
 
-from . import (check_cmd, emulate_cmd, evolve_cmd, plugins_cmd, report_cmd, run_cmd, schema_cmd,
-               sweep_cmd)
+from . import (
+    check_cmd,
+    emulate_cmd,
+    evolve_cmd,
+    plugins_cmd,
+    report_cmd,
+    run_cmd,
+    schema_cmd,
+    sweep_cmd,
+)
 
 COMMANDS = [run_cmd, check_cmd, schema_cmd, evolve_cmd, sweep_cmd, plugins_cmd, emulate_cmd,
             report_cmd]

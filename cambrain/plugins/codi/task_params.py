@@ -37,7 +37,7 @@ class CoDiTaskParams(Params):
     noise_light: Fraction = 0.05
     noise_translation: Fraction = 0.0
     noise_rotation: Fraction = 0.0
-    max_speed: Number(1.0, MAX_PARAMETER, description="mm/s; none: the backend's limit") | None = None
+    max_speed: Number(1.0, MAX_PARAMETER, description="mm/s (default: the backend's)") | None = None
     input_rate: Fraction = 1.0
     busy_speed: Any_ = -1.0
     collision_penalty: NonNegative = 3.0

@@ -34,4 +34,4 @@ def cambrain_register_backends(register: Callable[[str, Any], None]) -> None:
 
 @hookimpl
 def cambrain_register_batched_backends(register: Callable[[str, Any], None]) -> None:
-    register("khepera", KheperaBatchedBackend)
+    register("khepera", KheperaBatchedBackend, params=KheperaParams)  # the same [backend] table

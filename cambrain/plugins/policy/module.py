@@ -23,6 +23,7 @@ import attrs
 import numpy as np
 
 from cambrain.core import BuildContext, MotorCommand, Percept
+from cambrain.core.errors import ParameterError
 from cambrain.core.observation import ObservationLayout, check_units
 
 from .target import resolve
@@ -50,7 +51,10 @@ class Policy:
     _layout: ObservationLayout | None = attrs.field(default=None, init=False, repr=False)
 
     def __attrs_post_init__(self) -> None:
-        self._policy = resolve(self.callable)
+        try:
+            self._policy = resolve(self.callable)
+        except ValueError as exc:
+            raise ParameterError(str(exc), key="callable") from None
 
     def bind(self, context: BuildContext) -> None:
         if context.spec is None:
@@ -63,8 +67,8 @@ class Policy:
         try:
             self._ask(trial)
         except ValueError as exc:
-            raise ValueError(f"callable {exc} (tried on an observation in the middle of "
-                             f"every range)") from None
+            raise ParameterError(f"callable {exc} (tried on an observation in the middle "
+                                 f"of every range)", key="callable") from None
 
     def reset(self, rng: np.random.Generator) -> None:
         if isinstance(self._policy, Resettable):
