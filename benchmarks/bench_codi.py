@@ -2,9 +2,10 @@
 
 One cell update = one cell of one module advanced one CA step. Single modules are what a
 run steps (a behaviour: one 12 x 12 module, 16 signalling steps per control step, one call
-each); batches are what evolution steps. Engines: the compiled kernel (``CompiledNetwork``,
-picked by ``network()`` for up to 40,000 cells in all), the gather engine (its numpy
-reference), the bit-packed engine (64 modules per word, picked for larger populations).
+each); batches are what evolution steps. Engines: the per-cell compiled kernel
+(``CompiledNetwork``, picked by ``network()`` for up to 12 modules), the gather engine (its
+numpy reference), the fused bit-packed kernel (``FusedNetwork``, 64 modules per word,
+picked for more) and the numpy bit-packed engine (its reference).
 The CAM-8 and the CAM-Brain Machine cannot run here and are quoted (DESIGN.md).
 
     python benchmarks/bench_codi.py [--quick]
@@ -23,6 +24,7 @@ from benchmarks.harness import interleave, machine, num, ratio, ratios, span, ta
 from cambrain.plugins.codi import GatherNetwork, IOMapping, Network, grow, random_chromosomes
 from cambrain.plugins.codi.behavior import grow_module
 from cambrain.plugins.codi.compiled import CompiledNetwork
+from cambrain.plugins.codi.fused import FusedNetwork
 from cambrain.plugins.codi.gather import network
 from cambrain.plugins.codi.module_file import load_shipped
 
@@ -81,32 +83,35 @@ def batch(rounds: int, budget: float, population: int) -> str:
     for space in [(32, 32), (12, 12, 12)]:
         grown = random_grown(space, population)
         picked = type(network(grown)).__name__
-        res = interleave({"packed": signal_work(Network, grown, 50),
+        res = interleave({"fused": signal_work(FusedNetwork, grown, 50),
+                          "packed": signal_work(Network, grown, 50),
                           "compiled": signal_work(CompiledNetwork, grown, 50)},
                          rounds, budget)
-        p, c = res["packed"], res["compiled"]
+        f, p, c = res["fused"], res["packed"], res["compiled"]
+        best = max(f.cpu, p.cpu, c.cpu)
         rows.append([f"{population} x {'x'.join(map(str, space))} ({picked} picked)",
-                     span(p.cpu_rates, num), span(p.wall_rates, num), span(c.cpu_rates, num),
-                     span(ratios(p, c), ratio), f"{max(p.cpu, c.cpu) / CAM8:.2f}",
-                     f"{max(p.cpu, c.cpu) / CBM:.1e}"])
-    return table(["batch", "bit-packed, per CPU-s", "per wall-s", "compiled, per CPU-s",
-                  "packed x compiled (per round)", "best x CAM-8", "best x CBM"], rows)
+                     span(f.cpu_rates, num), span(f.wall_rates, num), num(p.cpu), num(c.cpu),
+                     span(ratios(f, p), ratio), f"{best / CAM8:.2f}", f"{best / CBM:.1e}"])
+    return table(["batch, 50 steps a call", "fused bit-packed, per CPU-s", "per wall-s",
+                  "numpy bit-packed (reference), per CPU-s", "per-cell compiled, per CPU-s",
+                  "fused x numpy packed (per round)", "best x CAM-8", "best x CBM"], rows)
 
 
 def crossover() -> None:
-    """Microseconds per signalling step of both engines, to place COMPILED_MAX_CELLS."""
+    """Microseconds per signalling step of the per-cell and the fused packed kernel, to
+    place COMPILED_MAX_POPULATION."""
     for space in [(12, 12), (32, 32), (12, 12, 12)]:
-        for population in [1, 8, 16, 32, 64, 128, 256]:
+        for population in [1, 4, 8, 12, 16, 32, 64]:
             grown = random_grown(space, population)
             line = []
-            for engine in (CompiledNetwork, Network):
+            for engine in (CompiledNetwork, FusedNetwork):
                 work = signal_work(engine, grown, 20)
                 work()
                 t = time.process_time()
                 for _ in range(5):
                     work()
                 line.append((time.process_time() - t) / 100 * 1e6)
-            print(f"{space} P={population}: compiled {line[0]:.0f} us, packed {line[1]:.0f} us")
+            print(f"{space} P={population}: compiled {line[0]:.1f} us, fused {line[1]:.1f} us")
 
 
 def report(quick: bool = False) -> str:

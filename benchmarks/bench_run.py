@@ -4,8 +4,9 @@ Each round runs, back to back, every (tree, scenario) contender twice: a short r
 CPU time is the start-up: imports, building, growing the modules, loading the compiled
 kernels, plus a few steps) and a long one; steps per CPU-second after start-up are
 ``(long - short steps) / (long - short CPU)``. CPU time and peak memory are the child's
-own (``os.wait4``). ``--compare TREE`` adds another checkout (e.g. the main branch) as a
-contender, run with ``PYTHONPATH=TREE``, and checks that both print the same summary.
+own (``RUSAGE_CHILDREN`` around it; the peak from its ``/proc/self/status`` at exit).
+``--compare TREE`` adds another checkout (e.g. the main branch) as a contender, run with
+``PYTHONPATH=TREE``, and checks that both print the same summary.
 
     python benchmarks/bench_run.py [--steps 20000] [--rounds 3] [--compare /path/to/tree]
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -26,21 +28,36 @@ ROOT = Path(__file__).resolve().parents[1]
 SHORT = 200
 
 
+#: Runs the CLI as ``python -m cambrain.cli`` does and, at exit, reports the process's own
+#: peak memory (VmHWM of /proc/self/status: per address space, so it starts afresh at
+#: exec; ``ru_maxrss`` would include the benchmark's own size, inherited through fork).
+PROBE = ("import atexit, runpy, sys\n"
+         "def peak():\n"
+         "    for line in open('/proc/self/status'):\n"
+         "        if line.startswith('VmHWM:'):\n"
+         "            print('PEAK_KB', line.split()[1], file=sys.stderr)\n"
+         "atexit.register(peak)\n"
+         "sys.argv = ['cambrain', *sys.argv[1:]]\n"
+         "runpy.run_module('cambrain.cli', run_name='__main__')\n")
+
+
 def run_cli(tree: Path, scenario: str, steps: int) -> tuple[float, float, float, str]:
     """(CPU s, wall s, peak MiB, stdout) of one ``cambrain run`` in a fresh interpreter."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    cmd = [sys.executable, "-m", "cambrain.cli", "run", str(tree / "arenas" / scenario),
+    cmd = [sys.executable, "-c", PROBE, "run", str(tree / "arenas" / scenario),
            "--no-rerun", "--steps", str(steps)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    proc = subprocess.Popen(cmd, env=env, cwd="/", stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True)
-    out = proc.stdout.read()
-    _, status, usage = os.wait4(proc.pid, 0)
+    done = subprocess.run(cmd, env=env, cwd="/", capture_output=True, text=True)
     wall = time.perf_counter() - t
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    if proc.returncode:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode})")
-    return usage.ru_utime + usage.ru_stime, wall, usage.ru_maxrss / 1024.0, out
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # one child at a time: its own
+    if done.returncode:
+        raise RuntimeError(f"cambrain run {scenario} failed ({done.returncode}): "
+                           f"{done.stderr[-500:]}")
+    peak = next(int(line.split()[1]) for line in done.stderr.splitlines()
+                if line.startswith("PEAK_KB"))
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, wall, peak / 1024.0, done.stdout
 
 
 def measure(contenders: dict[str, tuple[Path, str]], steps: int, rounds: int) -> dict:

@@ -35,7 +35,8 @@ def per_unit(res, key: str) -> float:
 def robots(ns: Sequence[int], rounds: int, budget: float) -> str:
     """Cost per control step of a batch: crowded (all in simple.toml's room; robots never
     collide with each other) and sparse (a room grown so that each robot has as much floor
-    as one in simple.toml, the obstacles and lamp repeated on a grid)."""
+    as one in simple.toml, its obstacles repeated on a grid, its one lamp kept: the light
+    law visits every lamp for each robot's nearest-lamp distance)."""
     rows, crowded, sparse = [], [], []
     base = bench_khepera.scenario().arena
     for n in ns:
@@ -45,8 +46,7 @@ def robots(ns: Sequence[int], rounds: int, budget: float) -> str:
         room = Arena(base.width * side, base.height * side,
                      tuple(attrs.evolve(o, x=o.x + x, y=o.y + y) for x, y in tiles
                            for o in base.obstacles),
-                     tuple(attrs.evolve(lamp, x=lamp.x + x, y=lamp.y + y) for x, y in tiles
-                           for lamp in base.lamps))
+                     base.lamps)
         res = interleave({"crowded": bench_khepera.batch_work(n),
                           "sparse": bench_khepera.batch_work(n, arena=room)}, rounds, budget)
         c, s = per_unit(res, "crowded") * n, per_unit(res, "sparse") * n  # us per step

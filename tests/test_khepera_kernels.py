@@ -18,8 +18,12 @@ lamps = st.lists(st.builds(Lamp, coord, coord, st.floats(10.0, 900.0)), max_size
 
 
 def same(a, b) -> bool:
-    return (a is None and b is None) or (a is not None and b is not None
-                                         and np.array_equal(a, b))
+    """Equal readings; None (nothing within reach, so the blank readings) equals all 0
+    (something listed by one broad phase but not the other, every hit out of range)."""
+    if a is None and b is None:
+        return True
+    a, b = (np.zeros_like(b) if a is None else a), (np.zeros_like(a) if b is None else b)
+    return np.array_equal(a, b)
 
 
 @settings(max_examples=80, deadline=None)

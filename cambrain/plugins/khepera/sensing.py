@@ -11,6 +11,7 @@ more ray cast per sensor and lamp).
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,6 +38,7 @@ class NumpySensing:
         self.response, self.ir_range = IR_RESPONSES[ir_model]
         origins, angles = ray_layout()
         reach = self.ir_range + float(np.hypot(*origins.T).max()) + 1.0
+        self.ray_reach = reach  # a shape farther from the centre is out of IR range
         self.caster = RayCaster(world, reach)
         # robot frame: ray origins and unit directions; sensor positions and exp(-i axis)
         self._ray = (origins[:, 0], origins[:, 1], np.cos(angles), np.sin(angles))
@@ -121,12 +123,9 @@ class Sensing(NumpySensing):
 
     def __init__(self, world: WorldArrays, ir_model: str = "khepera") -> None:
         super().__init__(world, ir_model)
-        c = self.caster
-        self._grid = np.array([c._x0, c._y0, c._inv_pitch, c._nx, c._ny], float)
-        self._seg_lists = _lists(c.seg_table)
-        self._circ_lists = _lists(c.circ_table)
-        self._seg = np.ascontiguousarray(np.stack(c._seg, axis=1)).reshape(-1, 5)
-        self._circ = np.ascontiguousarray(np.stack(c._circ, axis=1)).reshape(-1, 3)
+        self._grid, self._seg_lists, self._circ_lists = fine_grid(world, self.ray_reach)
+        self._seg = np.ascontiguousarray(np.stack(self.caster._seg, axis=1)).reshape(-1, 5)
+        self._circ = np.ascontiguousarray(np.stack(self.caster._circ, axis=1)).reshape(-1, 3)
         self._ray_rows = np.stack(self._ray, axis=1)
         self._sensor_rows = np.concatenate(self._sensor, axis=1)
         self._lamp_rows = np.stack([self._lamp_x, self._lamp_y, self._reach,
@@ -152,11 +151,55 @@ class Sensing(NumpySensing):
         return (light if lit else None), nearest
 
 
-def _lists(table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A boolean table [cells, shapes] as compressed rows: (pointers [cells + 1], shapes)."""
-    ptr = np.zeros(table.shape[0] + 1, np.intp)
-    np.cumsum(table.sum(axis=1), out=ptr[1:])
-    return ptr, np.nonzero(table)[1].astype(np.intp)
+MAX_GRID_CELLS = 1 << 20  # the compiled broad phase's grid: pitch reach / 8 up to this
+
+
+def fine_grid(world: WorldArrays, reach: float) -> tuple[np.ndarray, tuple, tuple]:
+    """The compiled broad phase: a grid (x0, y0, 1 / pitch, nx, ny) whose cells list, as
+    compressed rows (pointers [cells + 1], shape indices ascending), every segment and
+    circle that may lie within ``reach`` of a point in the cell (the numpy engine's test,
+    on lists instead of a dense cells x shapes table, so that arenas of thousands of
+    shapes keep a fine grid). Listing a few shapes too many never changes a reading."""
+    seg, circles = world.segments, world.circles
+    lo = np.minimum(seg[:, :2], seg[:, 2:]) - reach
+    hi = np.maximum(seg[:, :2], seg[:, 2:]) + reach
+    clo = circles[:, :2] - (circles[:, 2:3] + reach)
+    chi = circles[:, :2] + (circles[:, 2:3] + reach)
+    x0, y0 = min(lo[:, 0].min(), clo[:, 0].min(initial=np.inf)), \
+        min(lo[:, 1].min(), clo[:, 1].min(initial=np.inf))
+    x1, y1 = max(hi[:, 0].max(), chi[:, 0].max(initial=-np.inf)), \
+        max(hi[:, 1].max(), chi[:, 1].max(initial=-np.inf))
+    pitch = max(reach / 8.0, math.sqrt((x1 - x0) * (y1 - y0) / MAX_GRID_CELLS))
+    nx, ny = math.ceil((x1 - x0) / pitch), math.ceil((y1 - y0) / pitch)
+
+    def span(a: float, b: float, origin: float, n: int) -> range:
+        """Cells over [a, b], one more each side (the kernel's cell of a point on a cell
+        boundary may round to the neighbour)."""
+        first = min(max(int((a - origin) / pitch) - 1, 0), n - 1)
+        return range(first, min(max(int((b - origin) / pitch) + 1, 0), n - 1) + 1)
+
+    def lists(boxes_lo: np.ndarray, boxes_hi: np.ndarray, near) -> tuple:
+        cells: list[int] = []
+        shapes: list[int] = []
+        for k, ((ax, ay), (bx, by)) in enumerate(zip(boxes_lo, boxes_hi, strict=True)):
+            for ix in span(ax, bx, x0, nx):
+                for iy in span(ay, by, y0, ny):
+                    if near(k, ix, iy):
+                        cells.append(ix * ny + iy)
+                        shapes.append(k)
+        order = np.lexsort((shapes, cells))
+        ptr = np.zeros(nx * ny + 1, np.intp)
+        np.cumsum(np.bincount(np.asarray(cells, np.intp), minlength=nx * ny), out=ptr[1:])
+        return ptr, np.asarray(shapes, np.intp)[order]
+
+    def circle_near(k: int, ix: int, iy: int) -> bool:  # centre to cell rectangle
+        cx, cy, r = circles[k]
+        gx, gy = x0 + pitch * ix, y0 + pitch * iy
+        dx, dy = max(gx - cx, cx - (gx + pitch), 0.0), max(gy - cy, cy - (gy + pitch), 0.0)
+        return dx * dx + dy * dy <= (r + reach + pitch) ** 2
+
+    grid = np.array([x0, y0, 1.0 / pitch, nx, ny], float)
+    return grid, lists(lo, hi, lambda k, ix, iy: True), lists(clo, chi, circle_near)
 
 
 def _nearest_per_sensor(dist: np.ndarray) -> np.ndarray:
