@@ -7,25 +7,62 @@ then compiled in memory at first use (slower start-up, same results), never an e
 Kernels are compiled without fast-math and with numpy's error model (x / 0 is inf or NaN,
 not an exception), so they do the same IEEE operations, in the order written, as the numpy
 engines they replace (tests compare them for exact equality).
+
+numba itself (about 0.5 s to import, then about 0.5 s and 120 MiB for LLVM at the first
+kernel) is imported only when a kernel is first called: a command that never runs one
+(``cambrain check`` of a bad scenario, ``--help``) does not pay for it.
 """
 
 from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
-from typing import Any, TypeVar
-
-import numba
-from numba.core.errors import NumbaWarning
-
-F = TypeVar("F", bound=Callable[..., Any])
+from typing import Any
 
 
-def kernel(fn: F) -> F:
-    """``fn`` compiled (nopython, no fast-math), with an on-disk cache when one is possible."""
+class Kernel:
+    """A function compiled by numba on its first call (and then called directly)."""
+
+    def __init__(self, fn: Callable[..., Any]) -> None:
+        self.py_func = fn
+        self.__name__, self.__doc__ = fn.__name__, fn.__doc__
+        self._compiled: Any = None
+
+    def compiled(self) -> Any:
+        """The numba dispatcher (made on first use; kernels this one calls are made first
+        and put in its module's namespace, where numba looks them up when compiling)."""
+        if self._compiled is None:
+            names = self.py_func.__code__.co_names
+            namespace = self.py_func.__globals__
+            for name in names:
+                other = namespace.get(name)
+                if isinstance(other, Kernel) and other is not self:
+                    namespace[name] = other.compiled()
+            self._compiled = _njit(self.py_func)
+        return self._compiled
+
+    def __call__(self, *args: Any) -> Any:
+        return (self._compiled or self.compiled())(*args)
+
+    def __getattr__(self, name: str) -> Any:  # the dispatcher's (signatures, _cache, ...)
+        if name in ("py_func", "_compiled"):  # not yet set (copying, unpickling)
+            raise AttributeError(name)
+        return getattr(self.compiled(), name)
+
+
+def _njit(fn: Callable[..., Any]) -> Any:
+    import numba
+    from numba.core.errors import NumbaWarning
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", NumbaWarning)
             return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     except (RuntimeError, NumbaWarning):  # no writable cache location: compile in memory
         return numba.njit(cache=False, nogil=True, error_model="numpy")(fn)
+
+
+def kernel(fn: Callable[..., Any]) -> Kernel:
+    """``fn`` compiled (nopython, no fast-math) at its first call, with an on-disk cache
+    when one is possible."""
+    return Kernel(fn)
