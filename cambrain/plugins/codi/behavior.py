@@ -18,6 +18,7 @@ from .controller import Controller
 from .growth import Grown, grow
 from .image import cell_type_image
 from .limits import MAX_GROWTH_WORK, SCENARIO_GROWTH_WORK, SCENARIO_SIGNAL_WORK, growth_cap
+from .mirror import mirror_permutation, right_side_stronger
 from .module_file import (
     ModuleFile,
     ModuleFileError,
@@ -69,18 +70,25 @@ class CoDiModule:
 
     Its inputs take the backend's declared reading named in the module's I/O mapping
     (``ir`` or ``light``), scaled by that reading's range; ``max_speed`` (the speed of a
-    fully driven wheel) defaults to the backend's wheel-speed limit.
+    fully driven wheel) defaults to the backend's wheel-speed limit. ``mirror = true`` runs
+    the module bilaterally symmetric (:mod:`.mirror`): on the readings reflected left-right,
+    wheels swapped back, whenever its right side is the more stimulated.
     """
 
-    def __init__(self, module: str, max_speed: float | None = None) -> None:
+    def __init__(self, module: str, max_speed: float | None = None,
+                 mirror: bool = False) -> None:
         if not isinstance(module, str) or not module:
             raise ValueError("'module' must be a shipped module name or a module file path")
         if max_speed is not None and (isinstance(max_speed, bool) or not isinstance(
                 max_speed, int | float) or not 0 < max_speed < math.inf):
             raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
+        if not isinstance(mirror, bool):
+            raise ValueError(f"mirror must be true or false, got {mirror!r}")
         self.module = module
         self.max_speed = None if max_speed is None else float(max_speed)
+        self.mirror = mirror
         self._controller: Controller | None = None
+        self._mirror: tuple[np.ndarray, np.ndarray] | None = None  # permutation, poses
 
     def bind(self, context: BuildContext) -> None:
         if self.max_speed is None:
@@ -108,6 +116,12 @@ class CoDiModule:
                                           max_speed=self.max_speed, reading=reading)
         except ValueError as exc:
             raise ModuleFileError(source, str(exc), key="io") from None
+        if self.mirror:
+            poses = self._controller.reading.poses
+            if poses is None:
+                raise ValueError(f"mirror needs sensor poses; reading "
+                                 f"'{module.io.reading}' declares none")
+            self._mirror = (mirror_permutation(poses), poses)
 
     @property
     def controller(self) -> Controller:
@@ -121,7 +135,13 @@ class CoDiModule:
 
     def act(self, percept: Percept) -> MotorCommand:
         ctl = self.controller
-        left, right = ctl.act(np.asarray(percept.readings[ctl.io.reading])[None, :])[0]
+        values = np.asarray(percept.readings[ctl.io.reading])
+        if self._mirror is not None:
+            perm, poses = self._mirror
+            if right_side_stronger(ctl.reading.stimulus(values), poses):
+                right, left = ctl.act(values[perm][None, :])[0]
+                return MotorCommand(float(left), float(right))
+        left, right = ctl.act(values[None, :])[0]
         return MotorCommand(float(left), float(right))
 
     def cell_type_image(self) -> np.ndarray:

@@ -308,7 +308,10 @@ class FollowLight(CoDiTask):
     and near the recharge area, beyond the lamp's reach too) and ``fitness_range`` past
     them, so that a module is paid for finding the light from where it cannot see it.
     ``goal_bonus`` > 0 adds that much per step spent within ``goal_radius`` mm of the lamp
-    (the recharge area, 150 mm in the arenas), where the network hands over to recharging."""
+    (the recharge area, 150 mm in the arenas), where the network hands over to recharging.
+    ``handoff`` > 0 hands the wheels over as the network does (:meth:`drive`): the network
+    stops the module as soon as any sensor sees the lamp, so what pays is being turned
+    toward the lamp at that moment, which a module trained alone is not asked for."""
 
     start_near: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     start_far: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
@@ -316,9 +319,30 @@ class FollowLight(CoDiTask):
                                        validator=_at_least(0.0))
     goal_bonus: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     goal_radius: float = attrs.field(default=150.0, converter=float, validator=_at_least(0.0))
+    handoff: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    handoff_distance: float = attrs.field(default=800.0, converter=float,
+                                          validator=_at_least(0.0))
+    handoff_speed: float = attrs.field(default=60.0, converter=float)
 
     name = "follow_light"
     reading = "light"
+
+    def drive(self, speeds: np.ndarray, obs: Any) -> np.ndarray:
+        """With ``handoff`` > 0, as the paper's network drives (Table 3): the module's wheels
+        only while the light is low (every reading above ``handoff``, 400 in the arenas) and
+        the lamp nearer than ``handoff_distance`` (``near_recharge``, 800); else a stand-in
+        for the other reflexes: turn right on the spot while an IR reading is above 700
+        (``obstacles_close``), go straight at ``handoff_speed`` otherwise, and stop within
+        ``goal_radius`` of the lamp, where recharging would take over."""
+        if self.handoff <= 0.0:
+            return speeds
+        runs = ((obs.light.min(axis=1) > self.handoff)
+                & (obs.distance_to_light < self.handoff_distance))
+        close = obs.ir.max(axis=1) > 700
+        other = np.where(close[:, None], [self.handoff_speed, -self.handoff_speed],
+                         self.handoff_speed)
+        out = np.where(runs[:, None], speeds, other)
+        return np.where((obs.distance_to_light < self.goal_radius)[:, None], 0.0, out)
 
     def step_fitness(self, obs: Any, arena: Arena, starts: np.ndarray) -> np.ndarray:
         reach = self.fitness_range or arena.lamps[0].reach

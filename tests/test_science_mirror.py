@@ -1,0 +1,82 @@
+"""``mirror = true`` on a CoDi behaviour: one reflex, run bilaterally symmetric
+(cambrain/plugins/codi/mirror.py), with the real shipped avoider grown and stepped."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cambrain.core import Percept, load_scenario, run_scenario
+from cambrain.plugins.codi import CoDiModule
+from cambrain.plugins.codi.mirror import mirror_permutation, right_side_stronger
+from cambrain.plugins.khepera.spec import READINGS
+
+from .conftest import ARENAS
+
+POSES = next(r for r in READINGS if r.name == "ir").poses
+PERM = mirror_permutation(POSES)
+
+
+def _percept(ir):
+    return Percept(readings={"ir": np.asarray(ir, dtype=float)}, battery=1.0,
+                   battery_max=1.0)
+
+
+def _turn(module, ir, steps=3):
+    """Left minus right wheel speed after a few control steps from a fresh state (> 0:
+    turning right)."""
+    module.reset(np.random.default_rng(0))
+    for _ in range(steps):
+        cmd = module.act(_percept(ir))
+    return cmd.left - cmd.right
+
+
+def test_the_khepera_ring_mirrors_onto_itself():
+    assert PERM.tolist() == [5, 4, 3, 2, 1, 0, 7, 6]
+    assert np.array_equal(PERM[PERM], np.arange(8))
+
+
+def test_a_ring_without_mirror_partners_is_refused_by_sensor():
+    lopsided = POSES.copy()
+    lopsided[0, 1] += 3.0
+    with pytest.raises(ValueError, match=r"sensor 0 .* has no partner"):
+        mirror_permutation(lopsided)
+
+
+def test_the_mirrored_avoider_turns_away_from_either_side():
+    left_wall = np.zeros(8)
+    left_wall[[0, 1]] = 900.0
+    right_wall = left_wall[PERM]
+    plain, mirrored = CoDiModule("avoid_obstacle"), CoDiModule("avoid_obstacle", mirror=True)
+    # as evolved it turns right on both sides (docs/codi.md) ...
+    assert _turn(plain, left_wall) > 0 and _turn(plain, right_wall) > 0
+    # ... mirrored it turns away from the wall on either side
+    assert _turn(mirrored, left_wall) > 0 and _turn(mirrored, right_wall) < 0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.integers(0, 1023), min_size=8, max_size=8))
+def test_mirrored_readings_give_mirrored_wheels(ir):
+    ir = np.asarray(ir, dtype=float)
+    reading = next(r for r in READINGS if r.name == "ir")
+    left_heavy = not right_side_stronger(reading.stimulus(ir), POSES)
+    if left_heavy == (not right_side_stronger(reading.stimulus(ir[PERM]), POSES)):
+        return  # a tie: both count as the left, as evolved
+    module = CoDiModule("avoid_obstacle", mirror=True)
+    module.reset(np.random.default_rng(0))
+    a = module.act(_percept(ir))
+    module.reset(np.random.default_rng(0))
+    b = module.act(_percept(ir[PERM]))
+    assert (a.left, a.right) == (b.right, b.left)
+
+
+def test_mirror_must_be_a_flag_and_runs_in_a_scenario():
+    with pytest.raises(ValueError, match="mirror must be true or false"):
+        CoDiModule("avoid_obstacle", mirror="yes")
+    scenario = load_scenario(ARENAS / "simple.toml",
+                             ["behaviors.avoiding_obstacle.mirror=true",
+                              "scenario.max_steps=300"])
+    result = run_scenario(scenario)
+    assert result.steps == 300 and result.selections["avoiding_obstacle"] > 0
