@@ -1,8 +1,10 @@
 """The paper's network with the shipped modules, unchanged, in two arenas written for this
 test (tests/arenas/unseen_*.toml): other sizes than the evaluation arenas, a corridor, the
-lamp elsewhere. No module was evolved or tuned in them (issue 13: the controllers must
-work in arenas they were not made for). Each run is long enough that the robot dies of
-its first battery unless it finds the recharge area and charges there."""
+lamp elsewhere. No module was evolved or tuned in them, and nothing was chosen by how it
+did in them (issue 13: the controllers must work in arenas they were not made for); the
+network, mirrored modules included, is arenas/simple.toml's. Each run is long enough
+that the robot dies of its first battery unless it finds the recharge area and charges
+there."""
 
 from __future__ import annotations
 
