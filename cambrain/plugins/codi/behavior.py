@@ -17,6 +17,7 @@ from cambrain.core import BuildContext, MotorCommand, Percept
 from .controller import Controller
 from .growth import Grown, grow
 from .image import cell_type_image
+from .io_mapping import default_reading
 from .limits import MAX_GROWTH_WORK, SCENARIO_GROWTH_WORK, SCENARIO_SIGNAL_WORK, growth_cap
 from .mirror import mirror_permutation, right_side_stronger
 from .module_file import (
@@ -116,11 +117,13 @@ class CoDiModule:
                                           max_speed=self.max_speed, reading=reading)
         except ValueError as exc:
             raise ModuleFileError(source, str(exc), key="io") from None
-        if self.mirror:
-            poses = self._controller.reading.poses
+        if self.mirror:  # a reading without poses (the serial robot's): the Khepera's ring,
+            poses = self._controller.reading.poses  # which the modules were evolved on
             if poses is None:
-                raise ValueError(f"mirror needs sensor poses; reading "
-                                 f"'{module.io.reading}' declares none")
+                poses = default_reading(module.io.reading).poses
+            if poses is None or len(poses) != len(module.io.inputs):
+                raise ValueError(f"mirror needs the poses of reading '{module.io.reading}'"
+                                 f"'s {len(module.io.inputs)} sensors")
             self._mirror = (mirror_permutation(poses), poses)
 
     @property
