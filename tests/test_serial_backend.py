@@ -249,3 +249,11 @@ def test_facts_name_the_declared_sources():
     assert set(pose.facts()) >= {"distance_to_light", "in_recharge_area", "in_corner", "late"}
     light = KheperaSerialBackend(arena, robot, port="loop://", regions="light")
     assert "in_corner" not in light.facts() and light.light_region_radius == 150.0
+
+
+def test_the_serial_sensor_ring_is_the_simulated_khepera_s():
+    """The serial plugin writes the Khepera's sensor poses itself (no plugin imports
+    another): they must be the simulator's, or a mirrored module would reflect wrongly."""
+    from cambrain.plugins.khepera.robot import SENSOR_POSES_DEG
+    from cambrain.plugins.khepera_serial.facts import SENSOR_POSES_DEG as SERIAL
+    np.testing.assert_array_equal(SERIAL, SENSOR_POSES_DEG)

@@ -61,3 +61,7 @@ class FollowLightParams(CoDiTaskParams):
     fitness_range: NonNegative = 0.0
     goal_bonus: NonNegative = 0.0
     goal_radius: NonNegative = 150.0
+    handoff: NonNegative = 0.0
+    handoff_distance: NonNegative = 800.0
+    handoff_speed: Any_ = 60.0
+    handoff_obstacle: Any_ = 700.0

@@ -370,7 +370,10 @@ class FollowLight(CoDiTask):
     and near the recharge area, beyond the lamp's reach too) and ``fitness_range`` past
     them, so that a module is paid for finding the light from where it cannot see it.
     ``goal_bonus`` > 0 adds that much per step spent within ``goal_radius`` mm of the lamp
-    (the recharge area, 150 mm in the arenas), where the network hands over to recharging."""
+    (the recharge area, 150 mm in the arenas), where the network hands over to recharging.
+    ``handoff`` > 0 hands the wheels over as the network does (:meth:`drive`): the network
+    stops the module as soon as any sensor sees the lamp, so what pays is being turned
+    toward the lamp at that moment, which a module trained alone is not asked for."""
 
     start_near: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     start_far: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
@@ -378,10 +381,33 @@ class FollowLight(CoDiTask):
                                        validator=_at_least(0.0))
     goal_bonus: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     goal_radius: float = attrs.field(default=150.0, converter=float, validator=_at_least(0.0))
+    handoff: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    handoff_distance: float = attrs.field(default=800.0, converter=float,
+                                          validator=_at_least(0.0))
+    handoff_speed: float = attrs.field(default=60.0, converter=float)
+    handoff_obstacle: float = attrs.field(default=700.0, converter=float)
 
     name = "follow_light"
     Params = FollowLightParams
     reading = "light"
+
+    def drive(self, speeds: np.ndarray, step: BatchStep) -> np.ndarray:
+        """With ``handoff`` > 0, as the paper's network drives (Table 3): the module's wheels
+        only while the light is low (every reading above ``handoff``, 400 in the arenas) and
+        the lamp nearer than ``handoff_distance`` (``near_recharge``, 800); else a stand-in
+        for the other reflexes: turn right on the spot while an IR reading is above
+        ``handoff_obstacle`` (``obstacles_close``, 700), go straight at ``handoff_speed``
+        otherwise, and stop within ``goal_radius`` of the lamp, where recharging takes over."""
+        if self.handoff <= 0.0:
+            return speeds
+        distance = step.facts["distance_to_light"]
+        runs = ((step.readings["light"].min(axis=1) > self.handoff)
+                & (distance < self.handoff_distance))
+        close = step.readings["ir"].max(axis=1) > self.handoff_obstacle
+        other = np.where(close[:, None], [self.handoff_speed, -self.handoff_speed],
+                         self.handoff_speed)
+        out = np.where(runs[:, None], speeds, other)
+        return np.where((distance < self.goal_radius)[:, None], 0.0, out)
 
     def step_fitness(self, step: BatchStep, room: Room, starts: np.ndarray) -> np.ndarray:
         reach = self.fitness_range or room.arena.lamps[0].reach

@@ -199,10 +199,11 @@ class KheperaSerialBackend:
         return BackendSpec(
             readings=(
                 Reading("ir", (8,), ADC[0], ADC[1], dtype="int64", unit="adc",
-                        description="proximity (N command), higher = closer", salient="high"),
+                        description="proximity (N command), higher = closer", salient="high",
+                        poses=fs.SENSOR_POSES_DEG),
                 Reading("light", (8,), fs.LIGHT_BRIGHT, fs.LIGHT_DARK, dtype="int64",
                         unit="adc", description="ambient light (O command), lower = brighter",
-                        salient="low")),
+                        salient="low", poses=fs.SENSOR_POSES_DEG)),
             action=Action(self.max_speed),
             facts=(Fact("distance_to_light", "mm", "to the nearest lamp, from the pose or "
                         "the light readings (see facts.py)"),

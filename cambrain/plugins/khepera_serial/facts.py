@@ -30,6 +30,14 @@ from cambrain.core.arena import Arena, Circle
 
 from .protocol import MM_PER_PULSE
 
+#: The Khepera I's sensor ring, (x forward, y left, mm, axis deg), as the simulator's
+#: ``cambrain.plugins.khepera`` declares it (a plugin imports no other plugin, so the
+#: hardware's numbers are written here too; tests/test_serial_backend.py checks they agree).
+SENSOR_POSES_DEG = np.array([
+    (9.5, 23.0, 90.0), (18.0, 17.5, 45.0), (24.5, 5.5, 0.0), (24.5, -5.5, 0.0),
+    (18.0, -17.5, -45.0), (9.5, -23.0, -90.0), (-23.0, -9.5, 180.0), (-23.0, 9.5, 180.0),
+])
+
 NO_LAMP_DISTANCE = 1e9  # mm: distance_to_light when the arena has no lamp (as simulated)
 LIGHT_DARK, LIGHT_BRIGHT = 500.0, 50.0  # the simulator's ambient range
 SENSOR_RING = 26.0  # mm: the light sensors' distance from the robot's centre (Khepera I)
