@@ -8,15 +8,23 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cambrain.core import Percept, load_scenario, run_scenario
+from cambrain.core import Arena, BuildContext, Percept, RobotSpec, load_scenario, run_scenario
 from cambrain.plugins.codi import CoDiModule
 from cambrain.plugins.codi.mirror import mirror_permutation, right_side_stronger
-from cambrain.plugins.khepera.spec import READINGS
+from cambrain.plugins.khepera.spec import READINGS, khepera_spec
 
 from .conftest import ARENAS
 
 POSES = next(r for r in READINGS if r.name == "ir").poses
 PERM = mirror_permutation(POSES)
+
+
+def _bound(**params):
+    """A codi behaviour bound as a scenario binds it: against the Khepera's declared spec."""
+    module = CoDiModule("avoid_obstacle", **params)
+    module.bind(BuildContext(arena=Arena(1000, 1000), robot=RobotSpec(100, 100, 0.0), dt=0.1,
+                             seed=1, base_dir=".", spec=khepera_spec()))
+    return module
 
 
 def _percept(ir):
@@ -49,7 +57,7 @@ def test_the_mirrored_avoider_turns_away_from_either_side():
     left_wall = np.zeros(8)
     left_wall[[0, 1]] = 900.0
     right_wall = left_wall[PERM]
-    plain, mirrored = CoDiModule("avoid_obstacle"), CoDiModule("avoid_obstacle", mirror=True)
+    plain, mirrored = _bound(), _bound(mirror=True)
     # as evolved it turns right on both sides (docs/codi.md) ...
     assert _turn(plain, left_wall) > 0 and _turn(plain, right_wall) > 0
     # ... mirrored it turns away from the wall on either side
@@ -64,7 +72,7 @@ def test_mirrored_readings_give_mirrored_wheels(ir):
     left_heavy = not right_side_stronger(reading.stimulus(ir), POSES)
     if left_heavy == (not right_side_stronger(reading.stimulus(ir[PERM]), POSES)):
         return  # a tie: both count as the left, as evolved
-    module = CoDiModule("avoid_obstacle", mirror=True)
+    module = _bound(mirror=True)
     module.reset(np.random.default_rng(0))
     a = module.act(_percept(ir))
     module.reset(np.random.default_rng(0))

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
-import attrs
 import numpy as np
 
+from cambrain.core.batched import BatchStep
 from cambrain.plugins.codi.tasks import FollowLight
 
-Obs = attrs.make_class("Obs", ["light", "ir", "distance_to_light"])
+
+def Obs(light, ir, distance_to_light):  # noqa: N802 - reads as the step it builds
+    """A batched step with the readings and the fact the hand-over looks at."""
+    return BatchStep(readings={"light": light, "ir": ir}, pose=np.zeros((len(light), 3)),
+                     facts={"distance_to_light": distance_to_light})
 
 
 def test_handoff_gives_the_module_the_wheels_only_where_table3_runs_it():

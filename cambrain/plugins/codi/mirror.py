@@ -23,7 +23,7 @@ def mirror_permutation(poses: np.ndarray) -> np.ndarray:
     ValueError if the ring has no such partner for some sensor."""
     poses = np.asarray(poses, dtype=float)
     reflected = poses * [1.0, -1.0, -1.0]
-    axis = lambda a: (a + 180.0) % 360.0 - 180.0  # noqa: E731 - degrees to (-180, 180]
+    axis = lambda a: (a + 180) % 360 - 180  # noqa: E731 - degrees to (-180, 180]
     perm = np.empty(len(poses), dtype=int)
     for i, (x, y, a) in enumerate(reflected):
         close = ((np.abs(poses[:, 0] - x) <= _POSE_TOLERANCE)
