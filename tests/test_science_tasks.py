@@ -8,7 +8,7 @@ from cambrain.core.batched import BatchStep
 from cambrain.plugins.codi.tasks import FollowLight
 
 
-def Obs(light, ir, distance_to_light):  # noqa: N802 - reads as the step it builds
+def Obs(light, ir, distance_to_light):
     """A batched step with the readings and the fact the hand-over looks at."""
     return BatchStep(readings={"light": light, "ir": ir}, pose=np.zeros((len(light), 3)),
                      facts={"distance_to_light": distance_to_light})
