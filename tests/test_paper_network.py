@@ -3,9 +3,8 @@
 Figure 11 of the paper: as the battery runs down the robot follows the light into the
 recharge area and recharges there; it goes on living far beyond one battery (2500 steps).
 The network can lose its way beyond near_recharge, where only going straight and avoiding
-are executable, above all in the gap under the lower box (docs/codi.md); with the
-simulator's motion noise on (as in every arena now) seeds 1-6 all live these 8,000 steps,
-and 21 of seeds 1-30 live 20,000.
+are executable (docs/codi.md); with the simulator's motion noise on and the modules run
+mirrored (as in every arena now), 18 of seeds 1-30 live 20,000 steps (21 unmirrored).
 """
 
 from __future__ import annotations
