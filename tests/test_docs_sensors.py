@@ -389,5 +389,8 @@ def test_readme_lists_every_doc_and_the_system_package():
     packages = readme.split("### System packages", 1)[1].split("\n#", 1)[0]
     assert f"`{VULKAN_PACKAGE}`" in packages and "tests/test_rerun_viewer.py" in packages
     assert "pip install -e . && cambrain run arenas/simple.toml\n" in readme
-    assert ('pip install -e ".[test]" -e examples/cambrain-wander && python -m pytest -q\n'
-            in readme)
+    install = ('-e ".[test,gym]" -e examples/cambrain-wander -e examples/cambrain-pointbot')
+    assert f"pip install {install} && python -m pytest -q\n" in readme
+    # CI installs what the README's test command installs, then runs that command
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert f"pip install -q {install}\n" in ci and "\npython -m pytest -q\n" in ci

@@ -192,13 +192,18 @@ def test_a_stopped_sweep_keeps_every_finished_run(tmp_path, sig, code, pool):
     extra = ["--workers", "2"] if pool else []
     proc = start("sweep", str(PROGRAMMED), "--seeds", f"0:{seeds}", "--steps", "400",
                  "--out", "r.csv", "--json", *extra, cwd=tmp_path)
-    time.sleep(6.0)  # imports, then some runs finish (each run takes well under a second)
-    assert proc.poll() is None, "the sweep ended too early for the test"
-    # nothing half-written meanwhile: the earlier file, or a whole one of this sweep's rows
-    # (it is rewritten atomically while the sweep runs, so that --resume has them)
-    so_far = out_csv.read_text()
-    assert so_far == "an earlier sweep\n" or [
-        int(r["seed"]) for r in sweep_rows(out_csv)] == list(range(seeds))
+    deadline = time.monotonic() + 120.0  # imports, then some runs finish (each well under 1 s)
+    while True:  # until the file being rewritten holds a finished run, however loaded the machine
+        assert proc.poll() is None, "the sweep ended too early for the test"
+        # nothing half-written meanwhile: the earlier file, or a whole one of this sweep's
+        # rows (it is rewritten atomically while the sweep runs, so that --resume has them)
+        if out_csv.read_text() != "an earlier sweep\n":
+            rows = sweep_rows(out_csv)
+            assert [int(r["seed"]) for r in rows] == list(range(seeds))
+            if any(r["stop_reason"] in ("max_steps", "battery_empty") for r in rows):
+                break
+        assert time.monotonic() < deadline, "no run finished within 120 s"
+        time.sleep(0.2)
     stopped_at = time.monotonic()
     proc.send_signal(sig)
     rc, out, err = finish(proc)
