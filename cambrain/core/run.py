@@ -82,6 +82,12 @@ class _Hooks:
             getattr(self.own, name)(**kwargs)
         getattr(self.shared, name)(**kwargs)
 
+    def wanted(self, name: str) -> bool:
+        """Whether any observer or plugin implements hook ``name`` (asked once per run, so
+        that a run nobody watches step by step builds no StepRecord)."""
+        return any(getattr(hooks, name).get_hookimpls()
+                   for hooks in (self.own, self.shared) if hooks is not None)
+
 
 def check_command(what: str, step: int, cmd: Any, max_speed: float) -> None:
     """A command must be a MotorCommand within the robot's wheel-speed range."""
@@ -147,16 +153,25 @@ class Run:
         return self.spec.max_speed
 
     def situation(self, step: int, percept: Percept) -> Situation:
+        """Every sensor's truth value and goal's strength for ``percept``, checked; a
+        failure names the component and the step. (Inline rather than through a helper
+        per value, and names formatted only on failure: this runs every control step.)"""
         props = {}
         for name, sensor in self.sensors.items():
-            v = _read(f"sensor '{name}'", step, sensor.value, percept)
+            try:
+                v = float(sensor.value(percept))
+            except Exception as exc:
+                raise _failed(f"sensor '{name}'", step, exc) from exc
             if not 0.0 <= v <= 1.0:  # also catches NaN
                 raise StepFailure(f"sensor '{name}'", step, f"value {v} is outside [0, 1]")
             props[name] = v
         goals = {}
         for name, goal in self.goals.items():
-            g = _read(f"goal '{name}'", step, goal.strength, percept)
-            if not g >= 0.0 or math.isinf(g):
+            try:
+                g = float(goal.strength(percept))
+            except Exception as exc:
+                raise _failed(f"goal '{name}'", step, exc) from exc
+            if not 0.0 <= g < math.inf:  # also catches NaN
                 raise StepFailure(f"goal '{name}'", step,
                                   f"strength {g} is not a finite value >= 0")
             goals[name] = g
@@ -224,34 +239,42 @@ class Run:
         sc = self.scenario
         result.stop_reason = "max_steps"
         guards = [b.module for b in self.behaviors if isinstance(b.module, GuardedModule)]
+        # looked up once: this loop is the per-step overhead of every run
+        situation_of, decide, step_backend = self.situation, self.arbiter.decide, \
+            self.backend.step
+        behaviors, selections, max_speed = self.behaviors, result.selections, self.max_speed
+        arbiter_name = f"arbiter '{sc.arbiter.kind}'"
+        watched = hooks.wanted("cambrain_step")
         for step in range(self.max_steps):
             if self._stop is not None:
                 self._stopped(result, self._stop)
                 break
             for g in guards:
                 g.step = step
-            situation = self.situation(step, percept)
+            situation = situation_of(step, percept)
             try:
-                decision: Decision = self.arbiter.decide(situation, self.behaviors)
+                decision: Decision = decide(situation, behaviors)
             except StepFailure:
                 raise
             except Exception as exc:
-                raise StepFailure(f"arbiter '{sc.arbiter.kind}'", step,
-                                  f"{type(exc).__name__}: {exc}") from exc
-            check_command(f"arbiter '{sc.arbiter.kind}'", step, decision.command,
-                          self.max_speed)
+                raise _failed(arbiter_name, step, exc) from exc
+            command = decision.command
+            if type(command) is not MotorCommand or not (
+                    abs(command.left) <= max_speed * 1.000001
+                    and abs(command.right) <= max_speed * 1.000001):
+                check_command(arbiter_name, step, command, max_speed)
             try:
-                percept = self.backend.step(decision.command)
+                percept = step_backend(command)
             except Exception as exc:
-                raise StepFailure(f"backend '{sc.backend.kind}'", step,
-                                  f"{type(exc).__name__}: {exc}") from exc
+                raise _failed(f"backend '{sc.backend.kind}'", step, exc) from exc
             result.steps = step + 1
             selected = decision.selected
             if selected is not None:
-                result.selections[selected] = result.selections.get(selected, 0) + 1
+                selections[selected] = selections.get(selected, 0) + 1
             metrics.step(percept)
-            _observe(hooks, "cambrain_step", step,
-                     record=StepRecord(step, situation, decision, percept))
+            if watched:
+                _observe(hooks, "cambrain_step", step,
+                         record=StepRecord(step, situation, decision, percept))
             if not self.backend.alive:
                 result.alive = False
                 result.stop_reason = "battery_empty"
@@ -268,12 +291,9 @@ def _at_reset(what: str, reset: Any, arg: Any) -> Any:
         raise StepFailure(what, 0, f"{type(exc).__name__}: {exc}", when="reset") from exc
 
 
-def _read(what: str, step: int, fn: Any, percept: Percept) -> float:
-    """A sensor's value or a goal's strength; a failure names the component and step."""
-    try:
-        return float(fn(percept))
-    except Exception as exc:
-        raise StepFailure(what, step, f"{type(exc).__name__}: {exc}") from exc
+def _failed(what: str, step: int, exc: Exception) -> StepFailure:
+    """The StepFailure of a component that raised ``exc`` at ``step``."""
+    return StepFailure(what, step, f"{type(exc).__name__}: {exc}")
 
 
 def _observe(hooks: _Hooks, name: str, step: int, **kwargs: Any) -> None:

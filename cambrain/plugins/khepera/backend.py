@@ -11,6 +11,7 @@ arena region, robot centre inside), ``recharged`` (battery added this step),
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -23,7 +24,7 @@ from cambrain.core.spec import BackendSpec
 from cambrain.core.types import MotorCommand, Percept, Pose
 
 from . import params
-from .batch import KheperaBatch
+from .batch import NO_LAMP_DISTANCE, KheperaBatch
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE, sensor_layout
 from .sensing import RAYS_PER_SENSOR
 from .spec import khepera_spec
@@ -52,7 +53,6 @@ class KheperaBackend:
         self._regions = list(arena.regions.items())
         self._region_keys = [f"in_{name}" for name, _ in self._regions]
         self._recharge = arena.regions.get(robot.battery.region)
-        self._cmd = np.zeros((1, 2))
         self._battery_max = robot.battery.max
         self._spec = khepera_spec(arena.regions, self.max_speed, self.batch.sensing.ir_range,
                                   recharge_region=robot.battery.region)
@@ -69,15 +69,34 @@ class KheperaBackend:
                              obs.wheel_speeds, obs.time, recharged=0.0)
 
     def step(self, command: MotorCommand) -> Percept:
+        """One control step: :meth:`KheperaBatch.step` of robot 0, done in floats.
+
+        The batch's array glue (clamp, noise factors, heading wrap: about ten numpy calls
+        on arrays of one row) costs more than the physics for a single robot, so this
+        repeats it with Python floats, the same IEEE operations on the same physics,
+        noise stream and sensing (``test_backend_percepts_equal_the_batch_robot``).
+        """
         left, right = command.left, command.right
-        cmd = self._cmd
-        cmd[0, 0], cmd[0, 1] = left, right
-        fields = self.batch.step_arrays(cmd)
-        x, y = fields[2][0, :2].tolist()
-        halted = stopped(left, right)
+        batch = self.batch
+        stream = batch._noise
+        if stream is None:
+            raise RuntimeError("call reset() before step()")
+        if not (math.isfinite(left) and math.isfinite(right)):
+            raise ValueError("commands must be finite")
+        noise = stream.next()
+        limit = batch.max_speed
+        gain_left, gain_right = noise.wheel_mult[0].tolist()
+        wheel_left = min(max(left, -limit), limit) * gain_left  # == the batch's np.minimum
+        wheel_right = min(max(right, -limit), limit) * gain_right
+        x, y, heading, collided = batch.physics.step_one(wheel_left, wheel_right)
+        batch.time += batch.dt
+        ir, light, lamp_distance = batch.sensing.read(np.array([[x, y, heading]]), noise)
         inside = self._recharge is not None and self._recharge.contains(x, y)
-        recharged = self.battery.step(halted, inside)
-        return self._percept(*fields, recharged=recharged)
+        recharged = self.battery.step(stopped(left, right), inside)
+        return self._make_percept(
+            ir[0], light[0], x, y, (heading + math.pi) % (2.0 * math.pi) - math.pi,
+            collided, min(lamp_distance[0].item(), NO_LAMP_DISTANCE), wheel_left,
+            wheel_right, batch.time, recharged)
 
     @property
     def alive(self) -> bool:
@@ -89,16 +108,22 @@ class KheperaBackend:
         """The Percept of robot 0 from the batch's observation fields."""
         x, y, heading = pose[0].tolist()
         left, right = wheel_speeds[0].tolist()
+        return self._make_percept(ir[0], light[0], x, y, heading, bool(collided[0]),
+                                  distance_to_light[0].item(), left, right, time, recharged)
+
+    def _make_percept(self, ir: np.ndarray, light: np.ndarray, x: float, y: float,
+                      heading: float, collided: bool, distance_to_light: float,
+                      left: float, right: float, time: float, recharged: float) -> Percept:
         info = {
-            "collided": 1.0 if collided[0] else 0.0,
-            "distance_to_light": distance_to_light[0].item(),
+            "collided": 1.0 if collided else 0.0,
+            "distance_to_light": distance_to_light,
             "recharged": float(recharged),
             "speed_left": left,
             "speed_right": right,
         }
         for key, (_, shape) in zip(self._region_keys, self._regions, strict=True):
             info[key] = 1.0 if shape.contains(x, y) else 0.0
-        return Percept({"ir": ir[0], "light": light[0]}, battery=self.battery.level,
+        return Percept({"ir": ir, "light": light}, battery=self.battery.level,
                        battery_max=self._battery_max, info=info, pose=Pose(x, y, heading),
                        time=time)
 

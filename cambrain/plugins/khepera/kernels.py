@@ -115,3 +115,24 @@ def light_law(poses: np.ndarray, lamps: np.ndarray, sensors: np.ndarray,
                 total = drop if m == 0 else total + drop
             out[r, s] = max(light_start - total, light_floor)
     return True
+
+
+@kernel
+def ir_counts(raw: np.ndarray, mult: np.ndarray, background: np.ndarray,
+              out: np.ndarray) -> None:
+    """:func:`.sensing.ir_counts` into ``out`` (int64, the shape of ``raw`` [N, S]): the
+    same operations per element, without the five array calls and their temporaries."""
+    for r in range(raw.shape[0]):
+        for s in range(raw.shape[1]):
+            v = raw[r, s]
+            v = v * mult[r, s] if v > 0.0 else background[r, s]
+            out[r, s] = np.int64(np.rint(min(v, 1023.0)))
+
+
+@kernel
+def light_counts(raw: np.ndarray, mult: np.ndarray, floor: float, start: float,
+                 out: np.ndarray) -> None:
+    """:func:`.sensing.light_counts` into ``out`` (int64, the shape of ``raw`` [N, S])."""
+    for r in range(raw.shape[0]):
+        for s in range(raw.shape[1]):
+            out[r, s] = np.int64(np.rint(min(max(raw[r, s] * mult[r, s], floor), start)))

@@ -39,21 +39,6 @@ _READ = pb.BodyFields.ANGLE | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY \
 _WRITE = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 
 
-def _raw_step(space: pymunk.Space) -> Callable[[float], None]:
-    """``space.step`` without pymunk's Python bookkeeping around chipmunk's ``cpSpaceStep``
-    (locking, deferred adds/removes, post-step callbacks, mass checks: about 0.4 us of the
-    1.3 us a substep costs). Safe here because nothing is added to or removed from the
-    space after it is built, and the contact callbacks only update counters. Falls back to
-    ``space.step`` if a pymunk version lacks these internals."""
-    try:
-        from pymunk._chipmunk import lib
-        handle = space._space
-    except (ImportError, AttributeError):  # pragma: no cover - other pymunk versions
-        return space.step
-    cp_step = lib.cpSpaceStep
-    return lambda dt: cp_step(handle, dt)
-
-
 class _OneRobot:
     """Chipmunk's body accessors for the single-robot path, without pymunk's property
     wrappers (type checks and a Vec2d per read: a third of the path's cost); the same
@@ -79,6 +64,30 @@ class _OneRobot:
     def drive(self, vx: float, vy: float, w: float) -> None:
         self._velocity(self._control, (vx, vy))
         self._spin(self._control, w)
+
+
+def _substepper(space: pymunk.Space, substeps: int, h: float) -> Callable[[], None]:
+    """``substeps`` chipmunk steps of ``h`` in one call, without pymunk's Python bookkeeping
+    around chipmunk's ``cpSpaceStep`` (locking, deferred adds/removes, post-step callbacks,
+    mass checks: about 0.4 us of the 1.3 us a substep costs). Safe here because nothing is
+    added to or removed from the space after it is built, and the contact callbacks only
+    update counters. Falls back to ``space.step`` if a pymunk version lacks these
+    internals."""
+    try:
+        from pymunk._chipmunk import lib
+        handle, cp_step = space._space, lib.cpSpaceStep
+    except (ImportError, AttributeError):  # pragma: no cover - other pymunk versions
+        step = space.step
+
+        def run() -> None:
+            for _ in range(substeps):
+                step(h)
+        return run
+
+    def run() -> None:
+        for _ in range(substeps):
+            cp_step(handle, h)
+    return run
 
 
 class DriveWorld:
@@ -127,7 +136,7 @@ class DriveWorld:
                            begin=self._on_begin, separate=self._on_separate)
         self.space = space
         space.step(0.0)  # once through pymunk for its mass checks (chipmunk: a no-op)
-        self._step = _raw_step(space)
+        self._substeps = _substepper(space, self.substeps, self.dt / self.substeps)
         self._one = _OneRobot(self.robots[0], self.controls[0]) if self.n == 1 else None
         self._read_buf = pb.Buffer()
         self._layout = pb.get_body_layout(_READ)
@@ -191,6 +200,7 @@ class DriveWorld:
         """Refresh ``poses`` [N, 3] (a fresh array) from the space."""
         if self._one is not None:
             self.poses = np.array([self._one.pose()])
+            self._heading = self.poses[0, 2].item()
             return
         self._read_buf.clear()
         pb.get_space_bodies(self.space, _READ, self._read_buf)
@@ -206,13 +216,7 @@ class DriveWorld:
         """Set every control body's velocity for wheel speeds [N, 2] (mm/s): the exact chord
         of the arc driven at constant (v, w), along the mid-step heading."""
         if self.n == 1:
-            left, right = wheels[0].tolist()
-            v = 0.5 * (left + right)
-            w = (right - left) * (1.0 / self.wheel_base)
-            half = w * (0.5 * self.dt)
-            chord = v * (math.sin(half) / half) if half != 0.0 else v
-            mid = self.poses[0, 2].item() + half
-            self._one.drive(chord * math.cos(mid), chord * math.sin(mid), w)
+            self._drive_one(*wheels[0].tolist())
             return
         v = 0.5 * (wheels[:, 0] + wheels[:, 1])
         w = (wheels[:, 1] - wheels[:, 0]) * (1.0 / self.wheel_base)
@@ -226,19 +230,41 @@ class DriveWorld:
         ctrl[:, 2] = w
         pb.set_space_bodies(self.space, _WRITE, self._write_buf)
 
+    def _drive_one(self, left: float, right: float) -> None:
+        """:meth:`_drive` of a single robot, in floats (the same IEEE operations)."""
+        v = 0.5 * (left + right)
+        w = (right - left) * (1.0 / self.wheel_base)
+        half = w * (0.5 * self.dt)
+        chord = v * (math.sin(half) / half) if half != 0.0 else v
+        mid = self._heading + half
+        self._one.drive(chord * math.cos(mid), chord * math.sin(mid), w)
+
+    def step_one(self, left: float, right: float) -> tuple[float, float, float, bool]:
+        """:meth:`step` of a single robot (``n == 1``) in floats, without the arrays:
+        (x, y, raw heading, collided). ``poses`` is left stale until :meth:`step`."""
+        self._drive_one(left, right)
+        touching = self.touching[0] > 0
+        began = self.began
+        began[0] = touching
+        self._substeps()
+        x, y, heading = self._one.pose()
+        self._heading = heading
+        return x, y, heading, bool(began[0])
+
     def step(self, wheels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Drive with wheel speeds [N, 2] (mm/s) for one control step.
 
         Returns (poses [N, 3] with raw heading, collided [N] bool).
         """
+        if self._one is not None:
+            x, y, heading, collided = self.step_one(*wheels[0].tolist())
+            self.poses = np.array([[x, y, heading]])
+            return self.poses, np.array([collided])
         self._drive(wheels)
         # collided = touching at the start, or a contact began during the step (a contact
         # still open at the end either began during the step or was open at the start)
         np.greater(self.touching, 0, out=self.began)
-        h = self.dt / self.substeps
-        step = self._step
-        for _ in range(self.substeps):
-            step(h)
+        self._substeps()
         collided = self.began.copy()
         self._read()
         return self.poses, collided

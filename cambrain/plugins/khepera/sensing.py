@@ -150,6 +150,26 @@ class Sensing(NumpySensing):
                                 self._sensor_rows, LIGHT_START, LIGHT_FLOOR, light, nearest)
         return (light if lit else None), nearest
 
+    def read(self, poses: np.ndarray,
+             noise: NoiseRow) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`NumpySensing.read`, the noisy counts by the compiled kernels too (for
+        one robot the ten array calls of :func:`ir_counts` and :func:`light_counts` cost
+        more than the sensing itself)."""
+        shape = (poses.shape[0], N_SENSORS)
+        raw = self.ir_raw(poses)
+        if raw is None:
+            ir = noise.blank_ir()
+        else:
+            ir = np.empty(shape, np.int64)
+            kernels.ir_counts(raw, noise.ir_mult, noise.ir_background, ir)
+        raw, lamp_distance = self.light_raw(poses)
+        if raw is None:
+            light = noise.blank_light()
+        else:
+            light = np.empty(shape, np.int64)
+            kernels.light_counts(raw, noise.light_mult, LIGHT_FLOOR, LIGHT_START, light)
+        return ir, light, lamp_distance
+
 
 MAX_GRID_CELLS = 1 << 20  # the compiled broad phase's grid: pitch reach / 8 up to this
 

@@ -93,7 +93,12 @@ class Threshold:
         values = percept.readings[self.reading]
         if self.index is not None:
             values = values[self.index]
-        x = float(getattr(values, self.reduce)())  # the array method: np.max(a) costs 4x
+        if self.reduce != "mean" and values.dtype.kind in "iu" and values.size:
+            # integer counts (every Khepera reading): Python's max over the list is exact
+            # and a third of the array method's cost on 8 elements
+            x = float(max(values.tolist()) if self.reduce == "max" else min(values.tolist()))
+        else:
+            x = float(getattr(values, self.reduce)())  # the array method: np.max(a) costs 4x
         if self.above is not None:
             return 1.0 if x > self.above else 0.0
         return 1.0 if x < self.below else 0.0
