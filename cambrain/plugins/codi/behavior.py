@@ -104,6 +104,7 @@ class CoDiModule:
         self.mirror = mirror
         self._controller: Controller | None = None
         self._mirror: tuple[np.ndarray, np.ndarray] | None = None  # permutation, poses
+        self._identity = np.zeros(0, np.intp)  # set with the controller
 
     def bind(self, context: BuildContext) -> None:
         if self.max_speed is None:
@@ -129,6 +130,7 @@ class CoDiModule:
             except ValueError as exc:
                 raise ModuleFileError(source, str(exc)) from None
         grown = grow_module(module, source)
+        self._identity = np.arange(len(module.io.inputs))  # input i takes value i
         try:
             self._controller = Controller(grown, threshold=module.threshold,
                                           max_speed=self.max_speed, reading=reading)
@@ -154,13 +156,17 @@ class CoDiModule:
     def act(self, percept: Percept) -> MotorCommand:
         ctl = self.controller
         values = np.asarray(percept.readings[ctl.io.reading])
+        if values.shape != self._identity.shape:  # the controller's error names the shapes
+            left, right = ctl.act(values[None, :])[0]
+            return MotorCommand(float(left), float(right))
+        stimulus = ctl.stimulus_one(values)
         if self._mirror is not None:
             perm, poses = self._mirror
-            if right_side_stronger(ctl.reading.stimulus(values), poses):
-                right, left = ctl.act(values[perm][None, :])[0]
-                return MotorCommand(float(left), float(right))
-        left, right = ctl.act(values[None, :])[0]
-        return MotorCommand(float(left), float(right))
+            if right_side_stronger(stimulus, poses):
+                right, left = ctl.act_one(stimulus, perm)
+                return MotorCommand(left, right)
+        left, right = ctl.act_one(stimulus, self._identity)
+        return MotorCommand(left, right)
 
     def cell_type_image(self) -> np.ndarray:
         """RGB picture of the grown CA-space (the rerun plugin logs it as

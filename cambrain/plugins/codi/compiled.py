@@ -13,7 +13,7 @@ import numpy as np
 
 from .gather import GatherNetwork
 from .growth import Grown
-from .kernels import compressed, signal_steps
+from .kernels import coded_steps, compressed, signal_steps
 from .signalling import ACC_FLOOR, checked_spikes
 
 
@@ -59,6 +59,22 @@ class CompiledNetwork(GatherNetwork):
                   accumulators: np.ndarray | None = None) -> None:
         super().set_state(excitatory, inhibitory, accumulators)
         self._dirty = True
+
+    def coded_step(self, stimulus: np.ndarray, perm: np.ndarray, rate: float,
+                   phase: np.ndarray, n: int, counts: np.ndarray) -> bool:
+        """One module's control step in one compiled call: ``stimulus[perm]`` rate-coded
+        deterministically (``phase`` [n_in] updated in place), ``n`` steps, the outputs'
+        spike counts into ``counts``; the same as ``spike_trains`` then :meth:`step`.
+        False (nothing done) where that path must run instead: a population other
+        than 1, or a state set by hand (whose first step is the gather engine's)."""
+        if self.population != 1 or self._dirty or self.grown.io is None or n < 1:
+            return False
+        spikes = np.empty((n, len(self._in_flat)), bool)
+        out = np.empty((n, self.n_outputs), bool)
+        coded_steps(stimulus, perm, rate, phase, spikes, self._code.reshape(-1),
+                    self._acc.reshape(-1), self._wiring, self._wo, self._codes, out,
+                    self.threshold, ACC_FLOOR, counts)
+        return True
 
     def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:
         """``n`` synchronous steps; ``inputs`` ``bool [n, P, n_in]`` or None (silent);

@@ -15,6 +15,7 @@ from cambrain.core.spec import BackendSpec, Reading
 from .gather import network
 from .growth import Grown, grow
 from .io_mapping import IOMapping, spike_trains
+from .kernels import stimulus_of
 from .module_file import ModuleFile
 
 
@@ -70,13 +71,42 @@ class Controller:
         self._rng = rng
         self.last_counts[:] = 0
 
+    def stimulus_one(self, values: np.ndarray) -> np.ndarray:
+        """``reading.stimulus`` of one robot's values ``[n_inputs]`` (a fresh array), by a
+        compiled call instead of five array calls."""
+        out = np.empty(len(self.io.inputs))
+        spec = self.reading
+        stimulus_of(values, spec.low, spec.high, spec.salient == "high", out)
+        return out
+
+    def act_one(self, stimulus: np.ndarray, perm: np.ndarray) -> tuple[float, float]:
+        """One robot's wheel speeds (left, right) from its stimulus ``[n_inputs]`` (input i
+        takes ``stimulus[perm[i]]``): :meth:`act` for a population of 1, in one compiled
+        call and floats where the coding is deterministic (the same spikes, counts and
+        speeds; ``tests/test_codi_controller_one.py``)."""
+        io = self.io
+        counts = np.empty(self.network.n_outputs, np.int64)
+        if (io.coding != "deterministic" or not hasattr(self.network, "coded_step")
+                or not self.network.coded_step(stimulus, perm, io.input_rate,
+                                               self._phase[0], io.steps_per_action, counts)):
+            return tuple(self._act_stimulus(stimulus[perm][None, :])[0].tolist())
+        self.last_counts = counts[None, :]
+        full, steps = io.rate_full, io.steps_per_action
+        left, right = counts.tolist()
+        lo, span = io.silent, io.busy - io.silent  # IOMapping.speeds, in floats
+        return (self.max_speed * (lo + span * min(left / steps / full, 1.0)),
+                self.max_speed * (lo + span * min(right / steps / full, 1.0)))
+
     def act(self, readings: np.ndarray) -> np.ndarray:
         """Raw readings ``[P, n_inputs]`` (in the declared reading's range) -> speeds ``[P, 2]``."""
         r = np.asarray(readings, dtype=np.float64)
         if r.shape != self._phase.shape:
             raise ValueError(f"readings must have shape {self._phase.shape}, got {r.shape}")
+        return self._act_stimulus(self.reading.stimulus(r))
+
+    def _act_stimulus(self, stimulus: np.ndarray) -> np.ndarray:
         io = self.io
-        spikes = spike_trains(self.reading.stimulus(r), self._phase, io.steps_per_action,
+        spikes = spike_trains(stimulus, self._phase, io.steps_per_action,
                               io.input_rate, io.coding, self._rng)
         fired = self.network.step(io.steps_per_action, spikes)
         self.last_counts = fired.sum(axis=0)

@@ -177,3 +177,48 @@ def packed_steps(exc: np.ndarray, inh: np.ndarray, exc2: np.ndarray, inh2: np.nd
         src_e, src_i, dst_e, dst_i = dst_e, dst_i, src_e, src_i
         flip ^= 1
     return flip
+
+
+@kernel
+def stimulus_of(values: np.ndarray, low: float, high: float, high_salient: bool,
+                out: np.ndarray) -> None:
+    """:meth:`cambrain.core.spec.Reading.stimulus` of ``values [n]`` into ``out [n]``:
+    the value scaled to [0, 1] (1 at the salient end), clipped as ``np.clip`` clips (a
+    NaN stays NaN)."""
+    span = high - low
+    for i in range(values.shape[0]):
+        v = np.float64(values[i])
+        r = (v - low) / span if high_salient else (high - v) / span
+        if not np.isnan(r):
+            r = r if r > 0.0 else 0.0
+            r = r if r < 1.0 else 1.0
+        out[i] = r
+
+
+@kernel
+def coded_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, phase: np.ndarray,
+                spikes: np.ndarray, code: np.ndarray, acc: np.ndarray, wiring: np.ndarray,
+                wo: np.ndarray, codes: np.ndarray, out: np.ndarray, threshold: int,
+                floor: int, counts: np.ndarray) -> None:
+    """One control step of one module: input ``i`` takes ``stimulus[perm[i]]``, rate-coded
+    deterministically into ``spikes [n, n_in]`` (:func:`.io_mapping.spike_trains`, the same
+    operations in the same order, ``phase`` updated in place), then
+    :func:`signal_steps` for ``n = out.shape[0]`` steps and each output's spike count
+    into ``counts``."""
+    steps = out.shape[0]
+    for i in range(perm.shape[0]):
+        p = rate * stimulus[perm[i]]
+        ph = phase[i]
+        prev = np.floor(ph + 1e-9)
+        for k in range(steps):
+            level = np.floor(ph + p * np.float64(k + 1) + 1e-9)
+            spikes[k, i] = level > prev
+            prev = level
+        ph = ph + p * np.float64(steps)
+        phase[i] = ph - np.floor(ph + 1e-9)
+    signal_steps(code, acc, wiring, wo, codes, spikes, out, threshold, floor)
+    for j in range(out.shape[1]):
+        c = 0
+        for k in range(steps):
+            c += out[k, j]
+        counts[j] = c

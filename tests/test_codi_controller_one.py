@@ -1,0 +1,66 @@
+"""A single module's control step in one compiled call equals the array path, exactly.
+
+``Controller.act_one`` (what a run's CoDi behaviour calls) rate-codes, signals and maps
+counts to speeds in one kernel call and floats; ``Controller.act`` with a population of 1
+is the reference. Both run side by side from the same state, step after step, so the
+rate-coding phases and the CA state carried between steps must stay equal too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cambrain.plugins.codi import Controller, load_shipped
+from cambrain.plugins.codi.growth import grow
+from cambrain.plugins.codi.mirror import mirror_permutation
+from cambrain.plugins.khepera.spec import khepera_spec
+
+SPEC = khepera_spec()
+
+
+def pair(name: str, reading: str) -> tuple[Controller, Controller]:
+    module = load_shipped(name)
+    made = []
+    for _ in range(2):
+        grown = grow(module.chromosome, module.io, torus=module.torus)
+        made.append(Controller(grown, threshold=module.threshold, max_speed=SPEC.max_speed,
+                               reading=SPEC.reading(reading)))
+    return made[0], made[1]
+
+
+readings = st.lists(st.lists(st.integers(0, 1023), min_size=8, max_size=8),
+                    min_size=1, max_size=40)
+
+
+@settings(max_examples=30, deadline=None)
+@given(readings, st.booleans(), st.sampled_from([("avoid_obstacle", "ir"),
+                                                 ("follow_light", "light")]))
+def test_act_one_equals_act_step_for_step(rows, mirrored, which):
+    fast, ref = pair(*which)
+    spec = SPEC.reading(which[1])
+    perm = mirror_permutation(spec.poses) if mirrored else np.arange(8)
+    for row in rows:
+        values = np.clip(np.array(row), spec.low, spec.high).astype(np.int64)
+        stimulus = fast.stimulus_one(values)
+        assert np.array_equal(stimulus, spec.stimulus(values))
+        got = fast.act_one(stimulus, perm)
+        want = ref.act(values[perm][None, :])[0].tolist()
+        assert got == tuple(want)
+        assert np.array_equal(fast.last_counts, ref.last_counts)
+        assert np.array_equal(fast._phase, ref._phase)
+        assert np.array_equal(fast.network._acc, ref.network._acc)
+        assert np.array_equal(fast.network._code, ref.network._code)
+
+
+def test_act_one_after_a_state_set_by_hand_takes_the_array_path():
+    fast, ref = pair("avoid_obstacle", "ir")
+    rng = np.random.default_rng(3)
+    state = dict(excitatory=rng.random(fast.network.grown.cell_type.shape) < 0.3)
+    fast.network.set_state(**state)
+    ref.network.set_state(**state)
+    values = np.array([900, 20, 0, 0, 0, 0, 0, 1000])
+    for _ in range(3):
+        assert fast.act_one(fast.stimulus_one(values), np.arange(8)) == \
+            tuple(ref.act(values[None, :])[0].tolist())
