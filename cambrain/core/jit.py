@@ -15,6 +15,7 @@ kernel) is imported only when a kernel is first called: a command that never run
 
 from __future__ import annotations
 
+import sys
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -50,7 +51,36 @@ class Kernel:
         return getattr(self.compiled(), name)
 
 
+class _NoScipyLinalg:
+    """An import finder that refuses ``scipy.linalg`` (see :func:`_import_numba`)."""
+
+    @staticmethod
+    def find_spec(name: str, path: Any = None, target: Any = None) -> None:
+        if name == "scipy.linalg":
+            raise ImportError("scipy.linalg is not imported for numba's BLAS check")
+
+
+def _import_numba() -> None:
+    """Import numba and its array implementations without scipy.linalg.
+
+    numba probes for a BLAS once, by importing scipy.linalg (0.3 CPU-s and about 30 MiB,
+    a third of what numba costs a run at start-up), and uses the answer only to pick
+    np.convolve's and np.correlate's inner product (BLAS dot, else a loop); numba's
+    linear algebra (np.dot, np.linalg) asks scipy again when a function using it is
+    compiled. No kernel here uses any of these, so the probe is answered "no BLAS"
+    unless scipy.linalg is already imported (then the probe costs nothing and runs).
+    """
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        return
+    sys.meta_path.insert(0, _NoScipyLinalg)
+    try:
+        import numba.np.arraymath  # noqa: F401 - runs the probe now, refused
+    finally:
+        sys.meta_path.remove(_NoScipyLinalg)
+
+
 def _njit(fn: Callable[..., Any]) -> Any:
+    _import_numba()
     import numba
     from numba.core.errors import NumbaWarning
 
