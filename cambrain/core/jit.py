@@ -22,7 +22,9 @@ from typing import Any
 
 
 class Kernel:
-    """A function compiled by numba on its first call (and then called directly)."""
+    """A function compiled by numba on its first call (and then called directly: its
+    module's global name is rebound to the dispatcher, so that callers who look the kernel
+    up as ``module.name`` skip this wrapper's Python frame, about 0.3 us a call)."""
 
     def __init__(self, fn: Callable[..., Any]) -> None:
         self.py_func = fn
@@ -40,6 +42,8 @@ class Kernel:
                 if isinstance(other, Kernel) and other is not self:
                     namespace[name] = other.compiled()
             self._compiled = _njit(self.py_func)
+            if namespace.get(self.__name__) is self:  # ``module.kernel(...)`` then calls
+                namespace[self.__name__] = self._compiled  # numba without this frame
         return self._compiled
 
     def __call__(self, *args: Any) -> Any:

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
 from .gather import GatherNetwork
 from .growth import Grown
-from .kernels import coded_steps, compressed, signal_steps
+from .kernels import compressed
 from .signalling import ACC_FLOOR, checked_spikes
 
 
@@ -71,7 +72,7 @@ class CompiledNetwork(GatherNetwork):
             return False
         spikes = np.empty((n, len(self._in_flat)), bool)
         out = np.empty((n, self.n_outputs), bool)
-        coded_steps(stimulus, perm, rate, phase, spikes, self._code.reshape(-1),
+        kernels.coded_steps(stimulus, perm, rate, phase, spikes, self._code.reshape(-1),
                     self._acc.reshape(-1), self._wiring, self._wo, self._codes, out,
                     self.threshold, ACC_FLOOR, counts)
         return True
@@ -97,7 +98,7 @@ class CompiledNetwork(GatherNetwork):
             spikes = np.zeros((n - done, len(self._in_flat)), bool)
         else:
             spikes = spikes[done:].reshape(n - done, -1)
-        signal_steps(self._code.reshape(-1), self._acc.reshape(-1), self._wiring, self._wo,
-                     self._codes, spikes, out[done:].reshape(n - done, -1), self.threshold,
-                     ACC_FLOOR)
+        kernels.signal_steps(self._code.reshape(-1), self._acc.reshape(-1), self._wiring,
+                             self._wo, self._codes, spikes, out[done:].reshape(n - done, -1),
+                             self.threshold, ACC_FLOOR)
         return out

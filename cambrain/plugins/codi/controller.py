@@ -12,10 +12,10 @@ import numpy as np
 
 from cambrain.core.spec import BackendSpec, Reading
 
+from . import kernels
 from .gather import network
 from .growth import Grown, grow
 from .io_mapping import IOMapping, spike_trains
-from .kernels import stimulus_of
 from .module_file import ModuleFile
 
 
@@ -76,7 +76,7 @@ class Controller:
         compiled call instead of five array calls."""
         out = np.empty(len(self.io.inputs))
         spec = self.reading
-        stimulus_of(values, spec.low, spec.high, spec.salient == "high", out)
+        kernels.stimulus_of(values, spec.low, spec.high, spec.salient == "high", out)
         return out
 
     def act_one(self, stimulus: np.ndarray, perm: np.ndarray) -> tuple[float, float]:
