@@ -7,6 +7,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cambrain.core.arena import Arena, Box, Circle, Lamp
+from cambrain.plugins.khepera import kernels
+from cambrain.plugins.khepera.ir_models import KHEPERA_KNOTS_MM, KHEPERA_VALUES, khepera_response
+from cambrain.plugins.khepera.noise import NoiseStream
+from cambrain.plugins.khepera.params import Noise
 from cambrain.plugins.khepera.sensing import NumpySensing, Sensing
 from cambrain.plugins.khepera.world import WorldArrays
 
@@ -49,3 +53,35 @@ def test_compiled_sensing_sees_what_a_wall_ahead_should_give():
     assert ir[0, 2] == ir[0, 3] == 770.0 and ir[0, [0, 5, 6, 7]].max() == 0.0
     light, d = Sensing(world).light_raw(np.array([[400.0, 500.0, 0.0], [100.0, 100.0, 0.0]]))
     assert d[0] == 100.0 and light[0, 2] < 500.0 and (light[1] == 500.0).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.one_of(st.floats(-5.0, 70.0), st.sampled_from(
+    [float(k) for k in KHEPERA_KNOTS_MM] + [np.inf, -np.inf, np.nan, -0.0])), min_size=1))
+def test_the_compiled_table_lookup_is_np_interp(distances):
+    """The IR table in the kernel: np.interp's value for every distance, knots included."""
+    want = khepera_response(np.array(distances))
+    got = np.array([kernels.interp(d, KHEPERA_KNOTS_MM, KHEPERA_VALUES, 0.0)
+                    for d in distances])
+    assert np.array_equal(got, want, equal_nan=True)
+
+
+@settings(max_examples=40, deadline=None)
+@given(boxes=boxes, discs=discs, lamps=lamps, n=st.sampled_from([1, 3, 30]),
+       seed=st.integers(0, 2**31), ir=st.sampled_from([0.0, 0.1, 0.5]),
+       light=st.sampled_from([0.0, 0.05, 0.5]), ir_model=st.sampled_from(["khepera", "enki"]))
+def test_compiled_noisy_counts_equal_numpy_counts(boxes, discs, lamps, n, seed, ir, light,
+                                                  ir_model):
+    """``read``: the integer counts after noise (compiled counts against ir_counts and
+    light_counts), robots that see nothing included."""
+    world = WorldArrays.from_arena(Arena(1000.0, 1000.0, tuple(boxes + discs), tuple(lamps)))
+    compiled, reference = Sensing(world, ir_model), NumpySensing(world, ir_model)
+    stream = NoiseStream(Noise.from_value({"ir": ir, "light": light}),
+                         np.random.SeedSequence(seed).spawn(n))
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        poses = np.column_stack([rng.uniform(-50, 1050, (n, 2)), rng.uniform(-10, 10, n)])
+        row = stream.next()
+        for got, want in zip(compiled.read(poses, row), reference.read(poses, row),
+                             strict=True):
+            assert got.dtype == want.dtype and np.array_equal(got, want)

@@ -136,3 +136,44 @@ def light_counts(raw: np.ndarray, mult: np.ndarray, floor: float, start: float,
     for r in range(raw.shape[0]):
         for s in range(raw.shape[1]):
             out[r, s] = np.int64(np.rint(min(max(raw[r, s] * mult[r, s], floor), start)))
+
+
+@kernel
+def interp(x: float, xp: np.ndarray, fp: np.ndarray, right: float) -> float:
+    """``np.interp(x, xp, fp, right=right)`` for one value and strictly increasing knots:
+    numpy's steps (compiled_base.c), the same operations, so the same double."""
+    n = xp.shape[0]
+    if np.isnan(x):
+        return x
+    if x > xp[n - 1]:
+        return right
+    if x < xp[0]:
+        return fp[0]
+    j = 0
+    while j + 1 < n and xp[j + 1] <= x:
+        j += 1
+    if j == n - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    r = slope * (x - xp[j]) + fp[j]
+    if np.isnan(r):
+        r = slope * (x - xp[j + 1]) + fp[j + 1]
+        if np.isnan(r) and fp[j] == fp[j + 1]:
+            r = fp[j]
+    return r
+
+
+@kernel
+def ir_table(poses: np.ndarray, grid: np.ndarray,
+             seg_ptr: np.ndarray, seg_idx: np.ndarray, circ_ptr: np.ndarray,
+             circ_idx: np.ndarray, seg: np.ndarray, circ: np.ndarray, rays: np.ndarray,
+             per_sensor: int, knots: np.ndarray, values: np.ndarray, out: np.ndarray) -> int:
+    """:func:`ir_nearest`, then each nearest distance through a piecewise-linear response
+    (``np.interp`` on ``knots``, ``values``, 0 beyond the last knot) in place."""
+    sensed = ir_nearest(poses, grid, seg_ptr, seg_idx, circ_ptr, circ_idx, seg, circ, rays,
+                        per_sensor, out)
+    if sensed:
+        for r in range(out.shape[0]):
+            for s in range(out.shape[1]):
+                out[r, s] = interp(out[r, s], knots, values, 0.0)
+    return sensed

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import kernels
-from .ir_models import IR_RESPONSES
+from .ir_models import IR_RESPONSES, KHEPERA_KNOTS_MM, KHEPERA_VALUES, khepera_response
 from .raycast import RayCaster
 from .robot import N_SENSORS, RAYS_PER_SENSOR, ray_layout, sensor_layout
 from .world import WorldArrays
@@ -134,6 +134,12 @@ class Sensing(NumpySensing):
     def ir_raw(self, poses: np.ndarray) -> np.ndarray | None:
         """Noise-free IR readings [N, 8] (float, 0..1023); None when every ray misses."""
         nearest = np.empty((poses.shape[0], N_SENSORS))
+        if self.response is khepera_response:  # the table's np.interp in the kernel too
+            sensed = kernels.ir_table(np.ascontiguousarray(poses, float), self._grid,
+                                      *self._seg_lists, *self._circ_lists, self._seg,
+                                      self._circ, self._ray_rows, RAYS_PER_SENSOR,
+                                      KHEPERA_KNOTS_MM, KHEPERA_VALUES, nearest)
+            return nearest if sensed else None
         sensed = kernels.ir_nearest(np.ascontiguousarray(poses, float), self._grid,
                                     *self._seg_lists, *self._circ_lists, self._seg,
                                     self._circ, self._ray_rows, RAYS_PER_SENSOR, nearest)
