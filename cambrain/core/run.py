@@ -116,7 +116,10 @@ class GuardedModule:
         except Exception as exc:
             raise StepFailure(f"behaviour '{self.name}'", self.step,
                               f"{type(exc).__name__}: {exc}") from exc
-        check_command(f"behaviour '{self.name}'", self.step, cmd, self.max_speed)
+        limit = self.max_speed * 1.000001
+        if type(cmd) is not MotorCommand or not (abs(cmd.left) <= limit
+                                                 and abs(cmd.right) <= limit):
+            check_command(f"behaviour '{self.name}'", self.step, cmd, self.max_speed)
         return cmd
 
     def __getattr__(self, item: str) -> Any:
@@ -243,7 +246,7 @@ class Run:
         situation_of, decide, step_backend = self.situation, self.arbiter.decide, \
             self.backend.step
         behaviors, selections, max_speed = self.behaviors, result.selections, self.max_speed
-        arbiter_name = f"arbiter '{sc.arbiter.kind}'"
+        arbiter_name, limit = f"arbiter '{sc.arbiter.kind}'", max_speed * 1.000001
         watched = hooks.wanted("cambrain_step")
         for step in range(self.max_steps):
             if self._stop is not None:
@@ -258,10 +261,9 @@ class Run:
                 raise
             except Exception as exc:
                 raise _failed(arbiter_name, step, exc) from exc
-            command = decision.command
-            if type(command) is not MotorCommand or not (
-                    abs(command.left) <= max_speed * 1.000001
-                    and abs(command.right) <= max_speed * 1.000001):
+            command = decision.command  # check_command's test, inline for a good one
+            if type(command) is not MotorCommand or not (abs(command.left) <= limit
+                                                         and abs(command.right) <= limit):
                 check_command(arbiter_name, step, command, max_speed)
             try:
                 percept = step_backend(command)
