@@ -177,3 +177,26 @@ def ir_table(poses: np.ndarray, grid: np.ndarray,
             for s in range(out.shape[1]):
                 out[r, s] = interp(out[r, s], knots, values, 0.0)
     return sensed
+
+
+@kernel
+def sense(poses: np.ndarray, grid: np.ndarray, seg_ptr: np.ndarray, seg_idx: np.ndarray,
+          circ_ptr: np.ndarray, circ_idx: np.ndarray, seg: np.ndarray, circ: np.ndarray,
+          rays: np.ndarray, per_sensor: int, knots: np.ndarray, values: np.ndarray,
+          lamps: np.ndarray, sensors: np.ndarray, light_start: float, light_floor: float,
+          ir_mult: np.ndarray, ir_background: np.ndarray, light_mult: np.ndarray,
+          ir: np.ndarray, light: np.ndarray, nearest: np.ndarray) -> None:
+    """Everything :meth:`.sensing.NumpySensing.read` does, in one call: :func:`ir_table`,
+    :func:`light_law` and the noisy counts into ``ir``, ``light`` [N, S] (int64) and the
+    nearest lamp's distance into ``nearest`` [N]. A robot that senses nothing gets the
+    counts of a raw 0 (IR) or ``light_start`` (light): what the noise row's blank counts
+    are, by the same formulas."""
+    raw = np.empty(ir.shape)
+    if not ir_table(poses, grid, seg_ptr, seg_idx, circ_ptr, circ_idx, seg, circ, rays,
+                    per_sensor, knots, values, raw):
+        raw[:] = 0.0
+    ir_counts(raw, ir_mult, ir_background, ir)
+    raw = np.empty(light.shape)
+    if not light_law(poses, lamps, sensors, light_start, light_floor, raw, nearest):
+        raw[:] = light_start
+    light_counts(raw, light_mult, light_floor, light_start, light)

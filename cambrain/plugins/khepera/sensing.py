@@ -160,8 +160,18 @@ class Sensing(NumpySensing):
              noise: NoiseRow) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`NumpySensing.read`, the noisy counts by the compiled kernels too (for
         one robot the ten array calls of :func:`ir_counts` and :func:`light_counts` cost
-        more than the sensing itself)."""
+        more than the sensing itself); with the Khepera table, all in one call."""
         shape = (poses.shape[0], N_SENSORS)
+        if self.response is khepera_response:  # one call for all of it
+            ir, light = np.empty(shape, np.int64), np.empty(shape, np.int64)
+            lamp_distance = np.empty(shape[0])
+            kernels.sense(np.ascontiguousarray(poses, float), self._grid, *self._seg_lists,
+                          *self._circ_lists, self._seg, self._circ, self._ray_rows,
+                          RAYS_PER_SENSOR, KHEPERA_KNOTS_MM, KHEPERA_VALUES,
+                          self._lamp_rows, self._sensor_rows, LIGHT_START, LIGHT_FLOOR,
+                          noise.ir_mult, noise.ir_background, noise.light_mult, ir, light,
+                          lamp_distance)
+            return ir, light, lamp_distance
         raw = self.ir_raw(poses)
         if raw is None:
             ir = noise.blank_ir()
