@@ -54,6 +54,7 @@ class KheperaBackend:
         self._region_keys = [f"in_{name}" for name, _ in self._regions]
         self._recharge = arena.regions.get(robot.battery.region)
         self._battery_max = robot.battery.max
+        self._pose = np.zeros((1, 3))  # the sensing's input, refilled every step
         self._spec = khepera_spec(arena.regions, self.max_speed, self.batch.sensing.ir_range,
                                   recharge_region=robot.battery.region)
 
@@ -90,7 +91,9 @@ class KheperaBackend:
         wheel_right = min(max(right, -limit), limit) * gain_right
         x, y, heading, collided = batch.physics.step_one(wheel_left, wheel_right)
         batch.time += batch.dt
-        ir, light, lamp_distance = batch.sensing.read(np.array([[x, y, heading]]), noise)
+        pose = self._pose
+        pose[0, 0], pose[0, 1], pose[0, 2] = x, y, heading
+        ir, light, lamp_distance = batch.sensing.read(pose, noise)
         inside = self._recharge is not None and self._recharge.contains(x, y)
         recharged = self.battery.step(stopped(left, right), inside)
         return self._make_percept(
