@@ -3,7 +3,8 @@
 One robot in the arena of arenas/simple.toml (8 IR sensors x 3 rays, 8 light sensors,
 noise as in the scenario, 8 physics substeps, random wheel commands held for 10 steps):
 
-* ``KheperaBackend`` (full Percept, battery, regions: what a run steps);
+* ``KheperaBackend`` (full Percept, battery, regions: what a run steps), with the compiled
+  sensing (as a run with CoDi modules or MASM has it from its first step);
 * ``KheperaBatch`` n=1 with the compiled sensing and with the numpy sensing engine (the
   kernels' reference; the difference is what the kernels bought);
 * a plain Python loop over pymunk with the same rays, light law and substeps
@@ -46,6 +47,8 @@ def batch_work(n: int, numpy_sensing: bool = False, arena=None, seed: int = 0):
     batch = KheperaBatch(arena, n, dt=sc.dt, noise=sc.backend.params.get("noise"), seed=seed)
     if numpy_sensing:
         batch.sensing = NumpySensing(batch.world, batch.ir_model)
+    else:  # the kernels from the first step (by default one robot starts on numpy)
+        batch.sensing.compiled = True
     rng = np.random.default_rng(1)
     batch.reset(random_free_poses(arena, n, np.random.default_rng(seed)))
     commands = rng.uniform(-80, 80, (64, n, 2))
@@ -64,6 +67,7 @@ def batch_work(n: int, numpy_sensing: bool = False, arena=None, seed: int = 0):
 def backend_work():
     sc = scenario()
     backend = KheperaBackend(sc.arena, sc.robot, sc.dt, **sc.backend.params)
+    backend.batch.sensing.compiled = True  # as in a run whose CoDi or MASM loaded numba
     backend.reset(0)
     rng = np.random.default_rng(1)
     commands = [MotorCommand(*rng.uniform(-80, 80, 2)) for _ in range(64)]

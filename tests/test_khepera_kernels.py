@@ -37,7 +37,7 @@ def test_compiled_sensing_equals_numpy_sensing(boxes, discs, lamps, n, seed, ir_
     """Random arenas, robots anywhere (also inside shapes and off the arena, where rays
     start behind surfaces), every heading: the same IR and light readings."""
     world = WorldArrays.from_arena(Arena(1000.0, 1000.0, tuple(boxes + discs), tuple(lamps)))
-    compiled, reference = Sensing(world, ir_model), NumpySensing(world, ir_model)
+    compiled, reference = Sensing(world, ir_model, compiled=True), NumpySensing(world, ir_model)
     rng = np.random.default_rng(seed)
     for _ in range(5):
         poses = np.column_stack([rng.uniform(-50, 1050, (n, 2)), rng.uniform(-10, 10, n)])
@@ -49,9 +49,10 @@ def test_compiled_sensing_equals_numpy_sensing(boxes, discs, lamps, n, seed, ir_
 def test_compiled_sensing_sees_what_a_wall_ahead_should_give():
     """Not only equal to the reference: a robot facing the east wall reads the table."""
     world = WorldArrays.from_arena(Arena(1000.0, 1000.0, (), (Lamp(500.0, 500.0, 300.0),)))
-    ir = Sensing(world).ir_raw(np.array([[1000.0 - 24.5 - 30.0, 500.0, 0.0]]))
+    ir = Sensing(world, compiled=True).ir_raw(np.array([[1000.0 - 24.5 - 30.0, 500.0, 0.0]]))
     assert ir[0, 2] == ir[0, 3] == 770.0 and ir[0, [0, 5, 6, 7]].max() == 0.0
-    light, d = Sensing(world).light_raw(np.array([[400.0, 500.0, 0.0], [100.0, 100.0, 0.0]]))
+    poses = np.array([[400.0, 500.0, 0.0], [100.0, 100.0, 0.0]])
+    light, d = Sensing(world, compiled=True).light_raw(poses)
     assert d[0] == 100.0 and light[0, 2] < 500.0 and (light[1] == 500.0).all()
 
 
@@ -75,7 +76,7 @@ def test_compiled_noisy_counts_equal_numpy_counts(boxes, discs, lamps, n, seed, 
     """``read``: the integer counts after noise (compiled counts against ir_counts and
     light_counts), robots that see nothing included."""
     world = WorldArrays.from_arena(Arena(1000.0, 1000.0, tuple(boxes + discs), tuple(lamps)))
-    compiled, reference = Sensing(world, ir_model), NumpySensing(world, ir_model)
+    compiled, reference = Sensing(world, ir_model, compiled=True), NumpySensing(world, ir_model)
     stream = NoiseStream(Noise.from_value({"ir": ir, "light": light}),
                          np.random.SeedSequence(seed).spawn(n))
     rng = np.random.default_rng(seed)
@@ -85,3 +86,21 @@ def test_compiled_noisy_counts_equal_numpy_counts(boxes, discs, lamps, n, seed, 
         for got, want in zip(compiled.read(poses, row), reference.read(poses, row),
                              strict=True):
             assert got.dtype == want.dtype and np.array_equal(got, want)
+
+
+def test_one_robot_reads_by_numpy_until_numba_pays_or_is_loaded(monkeypatch):
+    """The default engine: numpy for one robot while numba is not loaded, for at most
+    NUMPY_READS reads; the kernels for batches and once numba is loaded."""
+    from cambrain.core import jit
+    from cambrain.plugins.khepera import sensing
+
+    world = WorldArrays.from_arena(Arena(1000.0, 1000.0, (Box(400.0, 400.0, 50.0, 50.0),),
+                                         (Lamp(500.0, 500.0, 300.0),)))
+    s = Sensing(world)
+    monkeypatch.setattr(jit, "loaded", lambda: False)
+    assert not s._kernels(1) and s._kernels(2)
+    s._numpy_reads = sensing.NUMPY_READS
+    assert s._kernels(1)
+    monkeypatch.setattr(jit, "loaded", lambda: True)
+    assert Sensing(world)._kernels(1)
+    assert not Sensing(world, compiled=False)._kernels(5)

@@ -26,6 +26,15 @@ def test_a_run_without_recording_imports_neither_rerun_nor_scipy_linalg():
     assert done.stdout.split("\n")[-2] == "['numba']"
 
 
+def test_a_programmed_run_does_not_load_numba():
+    """Its only kernels would be the sensing's, which pay for numba only in long runs."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    done = subprocess.run([sys.executable, "-c", PROBE,
+                           str(ROOT / "arenas" / "simple-programmed.toml")],
+                          env=env, capture_output=True, text=True, check=True)
+    assert done.stdout.split("\n")[-2] == "[]"
+
+
 def test_the_rerun_plugin_still_exports_its_names():
     import cambrain.plugins.rerun as plugin
 

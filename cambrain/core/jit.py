@@ -96,6 +96,12 @@ def _njit(fn: Callable[..., Any]) -> Any:
         return numba.njit(cache=False, nogil=True, error_model="numpy")(fn)
 
 
+def loaded() -> bool:
+    """Whether numba is imported in this process already (so that one more kernel costs
+    only its cache load, not numba's start-up)."""
+    return "numba" in sys.modules
+
+
 def kernel(fn: Callable[..., Any]) -> Kernel:
     """``fn`` compiled (nopython, no fast-math) at its first call, with an on-disk cache
     when one is possible."""

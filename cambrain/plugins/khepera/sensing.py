@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cambrain.core import jit
+
 from . import kernels
 from .ir_models import IR_RESPONSES, KHEPERA_KNOTS_MM, KHEPERA_VALUES, khepera_response
 from .raycast import RayCaster
@@ -108,21 +110,37 @@ class NumpySensing:
              noise: NoiseRow) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Noisy integer readings (ir [N, 8] in 0..1023, light [N, 8] in 50..500) and the
         distance [N] to the nearest lamp. Robots that sense nothing read the noise row's
-        blank counts (the same formulas, precomputed once per block for small batches)."""
-        ir = self.ir_raw(poses)
+        blank counts (the same formulas, precomputed once per block for small batches).
+        Always this engine's own raw readings, also in a subclass."""
+        ir = NumpySensing.ir_raw(self, poses)
         ir = noise.blank_ir() if ir is None else ir_counts(ir, noise.ir_mult, noise.ir_background)
-        light, lamp_distance = self.light_raw(poses)
+        light, lamp_distance = NumpySensing.light_raw(self, poses)
         light = noise.blank_light() if light is None else light_counts(light, noise.light_mult)
         return ir, light, lamp_distance
+
+
+#: One robot's reads done by numpy before the kernels are worth loading numba for, when
+#: nothing else has loaded it: numba costs a process about 0.55 CPU-s and 55 MiB to import
+#: and set up, the kernels save about 14 us a one-robot read, so they pay after about
+#: 40,000 reads (a 20,000-step run of programmed behaviours never loads numba).
+NUMPY_READS = 40_000
 
 
 class Sensing(NumpySensing):
     """Readings for poses [N, 3] by the compiled kernels of :mod:`.kernels`: one call for
     the broad and narrow IR phase of all robots, one for the light law; the same values as
-    :class:`NumpySensing`, bit for bit (``tests/test_khepera_kernels.py``)."""
+    :class:`NumpySensing`, bit for bit (``tests/test_khepera_kernels.py``).
 
-    def __init__(self, world: WorldArrays, ir_model: str = "khepera") -> None:
+    ``compiled``: True, always the kernels; False, always numpy; None (default), the
+    kernels for batches and once numba is loaded (by any kernel of the process), numpy
+    for the first :data:`NUMPY_READS` reads of one robot otherwise. The readings are the
+    same whichever runs."""
+
+    def __init__(self, world: WorldArrays, ir_model: str = "khepera",
+                 compiled: bool | None = None) -> None:
         super().__init__(world, ir_model)
+        self.compiled = compiled
+        self._numpy_reads = 0
         self._grid, self._seg_lists, self._circ_lists = fine_grid(world, self.ray_reach)
         self._seg = np.ascontiguousarray(np.stack(self.caster._seg, axis=1)).reshape(-1, 5)
         self._circ = np.ascontiguousarray(np.stack(self.caster._circ, axis=1)).reshape(-1, 3)
@@ -131,8 +149,19 @@ class Sensing(NumpySensing):
         self._lamp_rows = np.stack([self._lamp_x, self._lamp_y, self._reach,
                                     self._drop_per_mm, self._lit_reach], axis=1)
 
+    def _kernels(self, n: int) -> bool:
+        """Whether this read of ``n`` robots runs the kernels (see the class docstring)."""
+        if self.compiled is not None:
+            return self.compiled
+        if n > 1 or jit.loaded():
+            return True
+        self._numpy_reads += 1
+        return self._numpy_reads > NUMPY_READS
+
     def ir_raw(self, poses: np.ndarray) -> np.ndarray | None:
         """Noise-free IR readings [N, 8] (float, 0..1023); None when every ray misses."""
+        if not self._kernels(poses.shape[0]):
+            return NumpySensing.ir_raw(self, poses)
         nearest = np.empty((poses.shape[0], N_SENSORS))
         if self.response is khepera_response:  # the table's np.interp in the kernel too
             sensed = kernels.ir_table(np.ascontiguousarray(poses, float), self._grid,
@@ -149,6 +178,8 @@ class Sensing(NumpySensing):
         """Noise-free ambient light [N, 8] and the distance [N] to the nearest lamp (see
         :meth:`NumpySensing.light_raw`)."""
         n = poses.shape[0]
+        if not self._kernels(n):
+            return NumpySensing.light_raw(self, poses)
         light, nearest = np.empty((n, N_SENSORS)), np.empty(n)
         if not len(self._lamp_x):
             return None, np.full(n, np.inf)
@@ -162,6 +193,8 @@ class Sensing(NumpySensing):
         one robot the ten array calls of :func:`ir_counts` and :func:`light_counts` cost
         more than the sensing itself); with the Khepera table, all in one call."""
         shape = (poses.shape[0], N_SENSORS)
+        if not self._kernels(shape[0]):
+            return NumpySensing.read(self, poses, noise)
         if self.response is khepera_response:  # one call for all of it
             ir, light = np.empty(shape, np.int64), np.empty(shape, np.int64)
             lamp_distance = np.empty(shape[0])
