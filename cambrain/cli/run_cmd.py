@@ -95,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
                   console=err_console, disable=not show_progress, transient=True) as progress:
         task = progress.add_task("run", total=built.max_steps,
                                  battery=scenario.robot.battery.initial)
-        result = built.run([*observers, ProgressObserver(progress, task)])
+        shown = [ProgressObserver(progress, task)] if show_progress else []  # else no
+        result = built.run([*observers, *shown])  # per-step hook to call at all
     plot = None
     if args.plot:
         from cambrain.plugins.rerun.plots import plot_run
