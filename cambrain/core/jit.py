@@ -8,9 +8,9 @@ Kernels are compiled without fast-math and with numpy's error model (x / 0 is in
 not an exception), so they do the same IEEE operations, in the order written, as the numpy
 engines they replace (tests compare them for exact equality).
 
-numba itself (about 0.5 s to import, then about 0.5 s and 120 MiB for LLVM at the first
-kernel) is imported only when a kernel is first called: a command that never runs one
-(``cambrain check`` of a bad scenario, ``--help``) does not pay for it.
+numba itself (about 0.55 CPU-s and 55 MiB to import and set up, LLVM included) is
+imported only when a kernel is first called: a command that never runs one (``cambrain
+check`` of a bad scenario, ``--help``) does not pay for it.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ class _NoScipyLinalg:
 def _import_numba() -> None:
     """Import numba and its array implementations without scipy.linalg.
 
-    numba probes for a BLAS once, by importing scipy.linalg (0.3 CPU-s and about 30 MiB,
+    numba probes for a BLAS once, by importing scipy.linalg (0.3 CPU-s and about 20 MiB,
     a third of what numba costs a run at start-up), and uses the answer only to pick
     np.convolve's and np.correlate's inner product (BLAS dot, else a loop); numba's
     linear algebra (np.dot, np.linalg) asks scipy again when a function using it is
