@@ -21,7 +21,7 @@ from .controller import Controller
 from .growth import Grown, grow
 from .image import cell_type_image
 from .limits import MAX_GROWTH_WORK, SCENARIO_GROWTH_WORK, SCENARIO_SIGNAL_WORK, growth_cap
-from .mirror import mirror_permutation, right_side_stronger
+from .mirror import Mirror
 from .module_file import (
     ModuleFile,
     ModuleFileError,
@@ -78,6 +78,10 @@ class CoDiParams(Params):
     mirror: Flag = Field(False, description="run the module bilaterally symmetric "
                          "(readings reflected left-right while the right side is the more "
                          "stimulated)")
+    mirror_hold: Number(0.0, MAX_PARAMETER, description="with mirror: how much more "
+                        "stimulated (summed over a side, each sensor 0 to 1) the other "
+                        "side must be before the reflection changes sides; 0: the "
+                        "stronger side at every step") = 0.0
 
 
 class CoDiModule:
@@ -91,7 +95,7 @@ class CoDiModule:
     """
 
     def __init__(self, module: str, max_speed: float | None = None,
-                 mirror: bool = False) -> None:
+                 mirror: bool = False, mirror_hold: float = 0.0) -> None:
         if not isinstance(module, str) or not module:
             raise ValueError("'module' must be a shipped module name or a module file path")
         if max_speed is not None and (isinstance(max_speed, bool) or not isinstance(
@@ -102,8 +106,9 @@ class CoDiModule:
         self.module = module
         self.max_speed = None if max_speed is None else float(max_speed)
         self.mirror = mirror
+        self.mirror_hold = float(mirror_hold)
         self._controller: Controller | None = None
-        self._mirror: tuple[np.ndarray, np.ndarray] | None = None  # permutation, poses
+        self._mirror: Mirror | None = None
 
     def bind(self, context: BuildContext) -> None:
         if self.max_speed is None:
@@ -139,7 +144,7 @@ class CoDiModule:
             if poses is None or len(poses) != len(module.io.inputs):
                 raise ValueError(f"mirror needs the poses of reading '{module.io.reading}'"
                                  f"'s {len(module.io.inputs)} sensors")
-            self._mirror = (mirror_permutation(poses), poses)
+            self._mirror = Mirror(poses, self.mirror_hold)
 
     @property
     def controller(self) -> Controller:
@@ -150,15 +155,15 @@ class CoDiModule:
 
     def reset(self, rng: np.random.Generator) -> None:
         self.controller.reset(rng)
+        if self._mirror is not None:
+            self._mirror.reset()
 
     def act(self, percept: Percept) -> MotorCommand:
         ctl = self.controller
         values = np.asarray(percept.readings[ctl.io.reading])
         if self._mirror is not None:
-            perm, poses = self._mirror
-            if right_side_stronger(ctl.reading.stimulus(values), poses):
-                right, left = ctl.act(values[perm][None, :])[0]
-                return MotorCommand(float(left), float(right))
+            left, right = self._mirror.act(ctl, values[None, :])[0]
+            return MotorCommand(float(left), float(right))
         left, right = ctl.act(values[None, :])[0]
         return MotorCommand(float(left), float(right))
 

@@ -11,7 +11,7 @@ from pydantic import Field
 
 from cambrain.core import Params
 from cambrain.core.limits import MAX_PARAMETER
-from cambrain.core.validation import Flag, Integer, Number, Text
+from cambrain.core.validation import Flag, Integer, Number, Text, one_of
 
 from .limits import MAX_STEPS_PER_ACTION
 
@@ -42,6 +42,9 @@ class CoDiTaskParams(Params):
     busy_speed: Any_ = -1.0
     collision_penalty: NonNegative = 3.0
     scenario: Text | None = None
+    mirror: Flag = Field(False, description="train the module as `mirror = true` runs it")
+    mirror_hold: NonNegative = Field(0.0, description="as the codi kind's mirror_hold")
+    coding: one_of("deterministic", "bernoulli") = "deterministic"
 
 
 class AvoidObstacleParams(CoDiTaskParams):

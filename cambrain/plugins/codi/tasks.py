@@ -29,6 +29,7 @@ from .controller import Controller
 from .growth import grow
 from .io_mapping import IOMapping
 from .limits import MAX_STEPS_PER_ACTION, signal_problem, space_problem
+from .mirror import Mirror
 from .module_file import ModuleFile, save_module
 from .task_params import AvoidObstacleParams, FollowLightParams
 
@@ -163,6 +164,12 @@ class CoDiTask:
     collision_penalty: float = attrs.field(default=3.0, converter=float,
                                            validator=_at_least(0.0))
     scenario: str | None = None
+    #: run the module as ``mirror = true`` does in a scenario (version 3, off by default)
+    mirror: bool = attrs.field(default=False, converter=_flag)
+    mirror_hold: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    #: rate coding of the inputs (:func:`.io_mapping.spike_trains`), stored in the module file
+    coding: str = attrs.field(default="deterministic", validator=attrs.validators.in_(
+        ("deterministic", "bernoulli")))
     #: the batched backend kind the task trains on (``cambrain plugins`` lists them)
     backend: str = "khepera"
 
@@ -191,8 +198,10 @@ class CoDiTask:
         arena: a checkpoint made in another room (an edited scenario or training arena)
         must not be resumed as this one."""
         d = attrs.asdict(self)
-        if d["backend"] == "khepera":  # the default, left out: older checkpoints resume
-            del d["backend"]
+        for key, default in (("backend", "khepera"), ("mirror", False), ("mirror_hold", 0.0),
+                             ("coding", "deterministic")):
+            if d[key] == default:  # defaults of later versions left out: older checkpoints resume
+                del d[key]
         if d["max_speed"] is None:  # the limit it trains at: the backend's
             with contextlib.suppress(ValueError, CambrainError):  # check() says what is wrong
                 d["max_speed"] = self.room().max_speed
@@ -230,11 +239,16 @@ class CoDiTask:
         ctl = Controller(grown.take(np.repeat(np.arange(n), k)), threshold=self.threshold,
                          max_speed=room.max_speed, reading=room.spec.reading(io.reading))
         seeds = np.random.SeedSequence([seed, 2, stream]).spawn(n * k)
+        if self.coding == "bernoulli":  # the input spikes' own stream
+            ctl.reset(np.random.default_rng([seed, 3, stream]))
         tiled = np.tile(starts, (n, 1))
         step = room.backend.reset(tiled, seeds)
         score = np.zeros(n * k)
+        mirror = Mirror(ctl.reading.poses, self.mirror_hold) if self.mirror else None
         for _ in range(self.steps):
-            speeds = self.drive(ctl.act(io.pick(step.readings)), step)
+            values = io.pick(step.readings)  # mirrored as a scenario's module is run
+            speeds = ctl.act(values) if mirror is None else mirror.act(ctl, values)
+            speeds = self.drive(speeds, step)
             step = room.backend.step(speeds)
             score += self.step_fitness(step, room, tiled)
         room.backend.close()
@@ -261,7 +275,8 @@ class CoDiTask:
         # "brake" coding: a silent network cruises forward, spikes slow or reverse a wheel
         return IOMapping.default(self.space, reading=self.reading,
                                  steps_per_action=self.steps_per_action,
-                                 input_rate=self.input_rate, silent=1.0, busy=self.busy_speed)
+                                 input_rate=self.input_rate, coding=self.coding, silent=1.0,
+                                 busy=self.busy_speed)
 
     def module_file(self, genome: np.ndarray, made: dict[str, Any]) -> ModuleFile:
         chrom = Chromosome.from_segments(np.asarray(genome)[None, :], self.space)

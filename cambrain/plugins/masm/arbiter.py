@@ -27,9 +27,9 @@ class MasmArbiter:
 
     def __init__(self, pi: float = 4.5, theta: float = 3.0, phi: float = 1.2,
                  gamma: float = 0.8, delta: float = 1.0, max_cycles: int = 20,
-                 decay: float = 0.9) -> None:
+                 decay: float = 0.9, retention: float = 0.0) -> None:
         self.params = MasmParameters(pi=pi, theta=theta, phi=phi, gamma=gamma, delta=delta,
-                                     decay=decay)
+                                     decay=decay, retention=retention)
         if (isinstance(max_cycles, bool) or not isinstance(max_cycles, int)
                 or not 1 <= max_cycles <= MAX_CYCLES):
             raise ValueError(f"max_cycles must be an integer in 1..{MAX_CYCLES} (cycles per "
@@ -47,7 +47,8 @@ class MasmArbiter:
         p = self.params
         self.network = MaesNetwork.from_lists(
             lists, pi=p.pi, theta=p.theta, phi=p.phi, gamma=p.gamma, delta=p.delta,
-            decay=p.decay, seed=self._rng, names=(*sensor_names, *goal_names))
+            decay=p.decay, retention=p.retention,
+            seed=self._rng, names=(*sensor_names, *goal_names))
         self._names = tuple(b.name for b in behaviors)
         # trace keys once, not an f-string per module per step
         self._trace_keys = tuple(f"activation/{m}" for m in self.network.activations)

@@ -5,7 +5,8 @@ One :meth:`MaesNetwork.cycle` computes, from the previous cycle's activations a:
     a <- max(0, a + inS + inG - outR + received - taken);  a <- a * pi / mean(a)
 
 and selects the most active executable module at or above the threshold theta
-(ties by the seeded rng); the winner's activation is reset to 0 and theta restored, or,
+(ties by the seeded rng); the winner's activation is reset to 0 (or kept in part, with the
+non-default ``retention``) and theta restored, or,
 without a winner, theta decays by 10 %.
 
 Interpretations (where Maes 1989 and the brief leave room):
@@ -120,7 +121,7 @@ class MaesNetwork:
     @classmethod
     def from_lists(cls, lists: Mapping[str, Sequence[Iterable[str]]], *,
                    pi: float = 4.5, theta: float = 3.0, phi: float = 1.2, gamma: float = 0.8,
-                   delta: float = 1.0, decay: float = 0.9,
+                   delta: float = 1.0, decay: float = 0.9, retention: float = 0.0,
                    seed: int | np.random.Generator | None = 0,
                    names: Iterable[str] = (), compiled: bool | None = None) -> MaesNetwork:
         """Build from ``{module: (preconditions, add_list, delete_list)}``.
@@ -129,7 +130,7 @@ class MaesNetwork:
         seeds the tie-breaking rng (a Generator is used as is).
         """
         params = MasmParameters(pi=pi, theta=theta, phi=phi, gamma=gamma, delta=delta,
-                                decay=decay)
+                                decay=decay, retention=retention)
         return cls(Topology(normalise_lists(lists), names), params, seed, compiled=compiled)
 
     # -- state -------------------------------------------------------------------------
@@ -306,7 +307,7 @@ class MaesNetwork:
         if np.count_nonzero(candidates == best) > 1:
             winners = np.flatnonzero(candidates == best)
             win = int(winners[self._rng.integers(winners.size)])
-        a[win] = 0.0
+        a[win] *= self.params.retention
         self._a = a
         self._threshold = float(self.params.theta)
         return Cycle(self.topology.modules[win], win, seen, threshold, links.executable)
@@ -327,7 +328,7 @@ class MaesNetwork:
         if ties > 1:
             winners = compiled.winners(best)
             win = int(winners[self._rng.integers(winners.size)])
-        a[win] = 0.0
+        a[win] *= self.params.retention
         self._a = a
         self._threshold = float(self.params.theta)
         return Cycle(self.topology.modules[win], win, seen, threshold, inputs.executable)

@@ -30,7 +30,11 @@ class MasmParameters:
     ``pi``: mean activation kept by normalisation; ``theta``: initial selection threshold;
     ``phi``: energy from each true proposition; ``gamma``: energy from each goal;
     ``delta``: energy taken by each protected goal; ``decay``: the factor applied to the
-    threshold after a cycle without selection (Maes: 10 % lower).
+    threshold after a cycle without selection (Maes: 10 % lower); ``retention``: the share
+    of its activation a selected module keeps (Maes: 0, reset to 0). With 0, two modules
+    executable together take turns whatever their inputs, so goals cannot change how often
+    each is chosen (docs/results.md, "The goal effect"); a retention above 0 lets the one
+    with more input, for example from a goal, win more often.
     """
 
     pi: float = attrs.field(default=4.5, validator=_positive)
@@ -39,10 +43,13 @@ class MasmParameters:
     gamma: float = attrs.field(default=0.8, validator=_positive)
     delta: float = attrs.field(default=1.0, validator=_non_negative)
     decay: float = attrs.field(default=0.9, validator=_positive)
+    retention: float = attrs.field(default=0.0, validator=_non_negative)
 
     def __attrs_post_init__(self) -> None:
         if not self.decay < 1.0:
             raise ValueError(f"decay must be in (0, 1), got {self.decay}")
+        if not self.retention < 1.0:
+            raise ValueError(f"retention must be in [0, 1), got {self.retention}")
 
 
 class MasmArbiterParams(Params):
@@ -56,3 +63,5 @@ class MasmArbiterParams(Params):
     delta: Number(0.0, MAX_PARAMETER, description="energy taken by protected goals") = 1.0
     max_cycles: Integer(1, MAX_CYCLES, description="cycles per control step") = 20
     decay: Number(gt=0.0, lt=1.0, description="threshold factor after no selection") = 0.9
+    retention: Number(ge=0.0, lt=1.0, description="share of its activation a selected "
+                      "module keeps (Maes, the paper: 0)") = 0.0

@@ -29,14 +29,15 @@ class ReferenceNetwork:
 
     def __init__(self, lists: Mapping[str, Sequence[Iterable[str]]], *, pi: float = 4.5,
                  theta: float = 3.0, phi: float = 1.2, gamma: float = 0.8,
-                 delta: float = 1.0, decay: float = 0.9, seed: int = 0) -> None:
+                 delta: float = 1.0, decay: float = 0.9, retention: float = 0.0,
+                 seed: int = 0) -> None:
         lists = normalise_lists(lists)
         self.modules = list(lists)
         self.c = {x: set(v[0]) for x, v in lists.items()}
         self.a_list = {x: set(v[1]) for x, v in lists.items()}
         self.d = {x: set(v[2]) for x, v in lists.items()}
         self.pi, self.theta0, self.phi, self.gamma, self.delta = pi, theta, phi, gamma, delta
-        self.decay, self.seed = decay, seed
+        self.decay, self.retention, self.seed = decay, retention, seed
         self.reset()
 
     def reset(self) -> None:
@@ -103,7 +104,7 @@ class ReferenceNetwork:
             winners = [x for x in candidates if new[x] == best]
             selected = winners[0] if len(winners) == 1 else winners[
                 self.rng.integers(len(winners))]
-            new[selected] = 0.0
+            new[selected] = new[selected] * self.retention
             self.threshold = self.theta0
         else:
             self.threshold = threshold * self.decay
