@@ -87,8 +87,8 @@ def test_training_mirrored_is_the_scenario_mirror_on_every_robot(seed, hold):
     for _ in range(25):
         ir = rng.uniform(0, 1023, (3, 8)) * (rng.random((3, 8)) < 0.5)
         together = mirror.act(batch, ir)
-        alone = [(c.left, c.right) for c in (m.act(_percept(r)) for m, r in zip(modules, ir, strict=True))]
-        assert together.tolist() == [list(a) for a in alone]
+        alone = [m.act(_percept(r)) for m, r in zip(modules, ir, strict=True)]
+        assert together.tolist() == [[c.left, c.right] for c in alone]
 
 
 def test_a_task_trained_mirrored_says_so_and_old_checkpoints_still_match():
