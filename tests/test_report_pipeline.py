@@ -41,6 +41,7 @@ random = ["arbiter.kind=random"]
 
 [detail]
 conditions = ["simple"]
+arbiters = ["masm", "random"]
 battery_bins = 4
 trajectory_seed = 2
 
@@ -65,8 +66,8 @@ def report(tmp_path_factory):
 
 def test_every_cell_is_run_once_and_a_restart_skips_them(report):
     spec, results, _, counts = report
-    assert counts == {"ran": 3, "skipped": 0}  # two sweeps and the detail runs
-    assert run_cells(spec, results, say=lambda _: None) == {"ran": 0, "skipped": 3}
+    assert counts == {"ran": 4, "skipped": 0}  # two sweeps and two detail runs
+    assert run_cells(spec, results, say=lambda _: None) == {"ran": 0, "skipped": 4}
 
 
 def test_the_survival_table_says_what_the_rows_say(report):
@@ -124,6 +125,18 @@ def test_the_goal_statistics_are_the_real_runs_counts(report):
     assert f"{100 * straight / total:.1f} %" in shares
     with np.load(results / "simple.path.npz") as z:
         assert int(z["seed"]) == 2 and z["poses"].shape == (int(z["steps"]), 3)
+
+
+def test_a_second_detail_arbiter_gets_its_own_statistics_beside_the_first(report):
+    _, results, out, _ = report
+    detail = json.loads((results / "simple.random.detail.json").read_text())
+    assert detail["cell"] == "simple.evolved.random"
+    sweep = {r["seed"]: r for r in read_rows(results / "simple.evolved.random.csv")}
+    assert {r["seed"]: r["steps"] for r in detail["runs"]} == {
+        s: r["steps"] for s, r in sweep.items()}
+    rows = [x for x in out.read_text().splitlines()
+            if x.startswith("| simple, short battery, random | ")]
+    assert rows, "the variant's rows are labelled with its arbiter"
 
 
 def test_build_alone_never_runs_a_simulation(report, tmp_path, monkeypatch):

@@ -55,8 +55,9 @@ class Results:
             return None
 
     def detail(self, condition: str) -> dict[str, Any] | None:
+        """The statistics run ``condition`` (a key of ``spec.detail_keys()``), if done."""
         meta = self.meta(f"{condition}.detail")
-        cell = self.spec.survival_id(condition)
+        cell = self.spec.detail_cell(condition)
         if meta is None or cell not in {c.id for c in self.spec.cells}:
             return None
         c = self.spec.cell(cell)
@@ -204,15 +205,16 @@ def _goal_section(spec: ReportSpec, res: Results, md: _Markdown,
                   pictures: Path) -> dict[str, GoalCurve]:
     d = spec.detail
     curves = {}
-    for cond in d.conditions:
-        meta = res.detail(cond)
+    for key, _, _ in spec.detail_keys():
+        meta = res.detail(key)
         if meta is not None:
-            curves[cond] = goal_curve(meta["runs"])
+            curves[key] = goal_curve(meta["runs"])
     if not curves:
         return curves
     md.add("## Action selection and the goals (the paper's Figure 11 as statistics)")
-    md.add(f"MASM with the evolved modules, every seed, counted per step by an observer "
-           f"(`cambrain/report/observe.py`): the battery level the decision was made at, in "
+    md.add(f"MASM ({', '.join(d.arbiters)}) with the evolved modules, every seed, counted "
+           f"per step by an observer (`cambrain/report/observe.py`): the battery level the "
+           f"decision was made at, in "
            f"{d.battery_bins} bins; which behaviours were executable (all preconditions "
            f"true) and which was chosen. The Wilson intervals treat the steps as independent; "
            f"consecutive steps are not, so the intervals are too narrow, and a difference of "
@@ -221,10 +223,10 @@ def _goal_section(spec: ReportSpec, res: Results, md: _Markdown,
     head = "| condition | " + " | ".join(names) + " |\n|---|" + "---|" * len(names)
     lines = [head]
     for cond, c in curves.items():
-        lines.append(f"| {spec.conditions[cond]} | " +
+        lines.append(f"| {spec.detail_label(cond)} | " +
                      " | ".join(f"{100 * c.shares.get(n, 0):.1f} %" for n in names) + " |")
     md.add("Share of steps in which each behaviour was chosen:\n\n" + "\n".join(lines))
-    md.picture(figures.goal_figure({spec.conditions[k]: v for k, v in curves.items()},
+    md.picture(figures.goal_figure({spec.detail_label(k): v for k, v in curves.items()},
                                    d.behaviour, d.rival),
                pictures / "goal-effect.png", "P(following light chosen) against battery")
     lines = [f"| condition | battery | steps | {d.behaviour} executable | P(chosen \\| "
@@ -235,7 +237,7 @@ def _goal_section(spec: ReportSpec, res: Results, md: _Markdown,
             if c.steps[k] == 0:
                 continue
             pc, pb = c.p_chosen()[k], c.p_both()[k]
-            lines.append(f"| {spec.conditions[cond]} | {lo:.1f}-{hi:.1f} | {c.steps[k]:,} | "
+            lines.append(f"| {spec.detail_label(cond)} | {lo:.1f}-{hi:.1f} | {c.steps[k]:,} | "
                          f"{c.executable[k]:,} | {_p(pc)} | {c.both[k]:,} | {_p(pb)} |")
     md.add("\n".join(lines))
     return curves
@@ -348,7 +350,7 @@ def _agreement_section(spec: ReportSpec, res: Results, md: _Markdown,
         ci_lo, ci_hi = _ci(lo), _ci(hi)
         higher = ci_lo[0] > ci_hi[1]
         lines.append(f"| goals make following light be chosen more often at low battery "
-                     f"({spec.conditions[cond]}) | yes (Figure 11) | P(chosen \\| executable): "
+                     f"({spec.detail_label(cond)}) | yes (Figure 11) | P(chosen \\| executable): "
                      f"{100 * plo:.1f} % below half a battery, {100 * phi:.1f} % above "
                      f"| {_verdict(higher)} |")
     sens = _knife_edge(spec, res)
@@ -419,7 +421,7 @@ def _knife_edge(spec: ReportSpec, res: Results) -> tuple[bool, str] | None:
 
 def _cost_section(spec: ReportSpec, res: Results, md: _Markdown) -> None:
     metas = [m for m in (res.meta(c.id) for c in spec.cells if c.id in res.done) if m]
-    metas += [m for m in (res.detail(c) for c in spec.detail.conditions) if m]
+    metas += [m for m in (res.detail(k) for k, _, _ in spec.detail_keys()) if m]
     if not metas:
         return
     lines = ["| result | runs | steps run | CPU s | CPU s per 1,000 steps |",

@@ -43,6 +43,9 @@ class Detail:
     rival: str
     battery_bins: int
     trajectory_seed: int
+    #: the arbiters (of ``[arbiters]``) whose evolved cells get the statistics too; the
+    #: first's trajectories are drawn
+    arbiters: tuple[str, ...] = ("masm",)
 
 
 @attrs.frozen
@@ -71,6 +74,24 @@ class ReportSpec:
     def survival_id(self, condition: str, modules: str = "evolved",
                     arbiter: str = "masm") -> str:
         return f"{condition}.{modules}.{arbiter}"
+
+    def detail_keys(self) -> list[tuple[str, str, str]]:
+        """(key, condition, arbiter) of every statistics run: the key is the condition for
+        the first of ``[detail] arbiters``, ``<condition>.<arbiter>`` for the others."""
+        first = self.detail.arbiters[0]
+        return [(c if a == first else f"{c}.{a}", c, a)
+                for a in self.detail.arbiters for c in self.detail.conditions]
+
+    def detail_label(self, key: str) -> str:
+        for k, cond, arb in self.detail_keys():
+            if k == key:
+                return self.conditions[cond] + ("" if k == cond else f", {arb}")
+        raise KeyError(key)
+
+    def detail_cell(self, key: str) -> str:
+        """The survival cell a statistics run repeats."""
+        cond, arb = next((c, a) for k, c, a in self.detail_keys() if k == key)
+        return self.survival_id(cond, arbiter=arb)
 
     def sensitivity_id(self, param: str, factor: float) -> str:
         if factor == 1.0:
@@ -156,10 +177,16 @@ def load_spec(path: str | Path = SPEC, seeds: int | None = None,
     d = doc.get("detail", {})
     detail = Detail(tuple(d.get("conditions", [])), d.get("behaviour", "following_light"),
                     d.get("rival", "going_straight"), int(d.get("battery_bins", 10)),
-                    int(d.get("trajectory_seed", 1)))
+                    int(d.get("trajectory_seed", 1)),
+                    tuple(_strings(d.get("arbiters", ["masm"]), "detail.arbiters", path)))
     for cond in detail.conditions:
         if cond not in cond_sets:
             raise CambrainError(f"{path}: detail.conditions: '{cond}' is not a condition")
+    for arb in detail.arbiters:
+        if arb not in arbiters:
+            raise CambrainError(f"{path}: detail.arbiters: '{arb}' is not in [arbiters]")
+    if not detail.arbiters:
+        raise CambrainError(f"{path}: detail.arbiters: name at least one arbiter")
     ids = [c.id for c in cells]
     if len(set(ids)) != len(ids):
         raise CambrainError(f"{path}: two cells have one name; rename a condition, module "

@@ -87,11 +87,11 @@ def run_cells(spec: ReportSpec, results: Path, workers: int | None = None,
         _write_json(meta, {**settings, "id": cell.id, "group": cell.group,
                            "labels": dict(cell.labels), "runs": len(rows), **cost})
         ran += 1
-    for condition in spec.detail.conditions:
-        cell_id = spec.survival_id(condition)
+    for key, _, _ in spec.detail_keys():
+        cell_id = spec.detail_cell(key)
         if cell_id not in {c.id for c in spec.cells}:
             continue
-        if run_detail(spec, spec.cell(cell_id), condition, results, workers, say):
+        if run_detail(spec, spec.cell(cell_id), key, results, workers, say):
             ran += 1
         else:
             skipped += 1
