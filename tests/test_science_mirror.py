@@ -55,12 +55,13 @@ def test_a_ring_without_mirror_partners_is_refused_by_sensor():
 
 def test_the_mirrored_avoider_turns_away_from_either_side():
     left_wall = np.zeros(8)
-    left_wall[[0, 1]] = 900.0
+    left_wall[[1, 2]] = 900.0  # ahead on the left
     right_wall = left_wall[PERM]
     plain, mirrored = _bound(), _bound(mirror=True)
-    # as evolved it turns right on both sides (docs/codi.md) ...
-    assert _turn(plain, left_wall) > 0 and _turn(plain, right_wall) > 0
-    # ... mirrored it turns away from the wall on either side
+    # evolved mirrored (docs/codi.md, round 3), it learnt the left side only: run plain it
+    # turns away from an obstacle ahead on its left and not from one on its right ...
+    assert _turn(plain, left_wall) > 0 and _turn(plain, right_wall) >= 0
+    # ... mirrored, as the arenas run it, it turns away from the obstacle on either side
     assert _turn(mirrored, left_wall) > 0 and _turn(mirrored, right_wall) < 0
 
 

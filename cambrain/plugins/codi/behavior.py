@@ -78,10 +78,6 @@ class CoDiParams(Params):
     mirror: Flag = Field(False, description="run the module bilaterally symmetric "
                          "(readings reflected left-right while the right side is the more "
                          "stimulated)")
-    mirror_hold: Number(0.0, MAX_PARAMETER, description="with mirror: how much more "
-                        "stimulated (summed over a side, each sensor 0 to 1) the other "
-                        "side must be before the reflection changes sides; 0: the "
-                        "stronger side at every step") = 0.0
 
 
 class CoDiModule:
@@ -95,7 +91,7 @@ class CoDiModule:
     """
 
     def __init__(self, module: str, max_speed: float | None = None,
-                 mirror: bool = False, mirror_hold: float = 0.0) -> None:
+                 mirror: bool = False) -> None:
         if not isinstance(module, str) or not module:
             raise ValueError("'module' must be a shipped module name or a module file path")
         if max_speed is not None and (isinstance(max_speed, bool) or not isinstance(
@@ -106,7 +102,6 @@ class CoDiModule:
         self.module = module
         self.max_speed = None if max_speed is None else float(max_speed)
         self.mirror = mirror
-        self.mirror_hold = float(mirror_hold)
         self._controller: Controller | None = None
         self._mirror: Mirror | None = None
         self._identity = np.zeros(0, np.intp)  # set with the controller
@@ -146,7 +141,7 @@ class CoDiModule:
             if poses is None or len(poses) != len(module.io.inputs):
                 raise ValueError(f"mirror needs the poses of reading '{module.io.reading}'"
                                  f"'s {len(module.io.inputs)} sensors")
-            self._mirror = Mirror(poses, self.mirror_hold)
+            self._mirror = Mirror(poses)
 
     @property
     def controller(self) -> Controller:
@@ -157,8 +152,6 @@ class CoDiModule:
 
     def reset(self, rng: np.random.Generator) -> None:
         self.controller.reset(rng)
-        if self._mirror is not None:
-            self._mirror.reset()
 
     def act(self, percept: Percept) -> MotorCommand:
         ctl = self.controller

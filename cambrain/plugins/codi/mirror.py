@@ -49,40 +49,19 @@ def right_side_stronger(stimulus: np.ndarray, poses: np.ndarray) -> bool:
 
 class Mirror:
     """The reflection for a batch of robots, as a module run with ``mirror = true`` sees it:
-    evolution trains a module mirrored so that it is selected for the reflex it will be.
+    evolution trains a module mirrored so that it is selected for the reflex it will be."""
 
-    ``hold`` > 0 keeps each robot on the side it was last reflected to until the other
-    side is the more stimulated by more than ``hold`` (stimulus summed over a side, each
-    sensor 0 to 1). Without it, a robot between obstacles on both sides (a pillar beside a
-    wall) is reflected to and fro at every step as the two sides take turns to be the
-    stronger, and turns left, right, left on the spot for the rest of its battery; with
-    it, it keeps turning one way until it faces out. ``hold = 0`` is
-    :func:`right_side_stronger` row by row, with no state.
-    """
-
-    def __init__(self, poses: np.ndarray, hold: float = 0.0) -> None:
+    def __init__(self, poses: np.ndarray) -> None:
         self.poses = np.asarray(poses, dtype=float)
         self.perm = mirror_permutation(self.poses)
         y = self.poses[:, 1]
         self._right, self._left = y < 0, y > 0
-        self.hold = float(hold)
-        self._state: np.ndarray | None = None
-
-    def reset(self) -> None:
-        """Forget the sides held (a new run): every robot starts unreflected."""
-        self._state = None
 
     def flipped(self, stimulus: np.ndarray) -> np.ndarray:
-        """[N] whether each robot is reflected this step: its right side the more
-        stimulated, or, with ``hold``, by the rule above."""
+        """[N] whether each robot's right side is the more stimulated
+        (:func:`right_side_stronger`, row by row)."""
         s = np.asarray(stimulus, dtype=float).reshape(-1, len(self.poses))
-        right, left = s[:, self._right].sum(axis=1), s[:, self._left].sum(axis=1)
-        if self.hold <= 0.0:
-            return right > left
-        held = np.zeros(len(s), dtype=bool) if self._state is None else self._state
-        flipped = np.where(held, ~(left > right + self.hold), right > left + self.hold)
-        self._state = flipped
-        return flipped
+        return s[:, self._right].sum(axis=1) > s[:, self._left].sum(axis=1)
 
     def readings(self, values: np.ndarray, flipped: np.ndarray) -> np.ndarray:
         """[N, n] readings, reflected in the rows that are ``flipped``."""

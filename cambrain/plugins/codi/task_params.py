@@ -43,7 +43,6 @@ class CoDiTaskParams(Params):
     collision_penalty: NonNegative = 3.0
     scenario: Text | None = None
     mirror: Flag = Field(False, description="train the module as `mirror = true` runs it")
-    mirror_hold: NonNegative = Field(0.0, description="as the codi kind's mirror_hold")
     coding: one_of("deterministic", "bernoulli") = "deterministic"
 
 

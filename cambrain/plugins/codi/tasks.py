@@ -166,7 +166,6 @@ class CoDiTask:
     scenario: str | None = None
     #: run the module as ``mirror = true`` does in a scenario (version 3, off by default)
     mirror: bool = attrs.field(default=False, converter=_flag)
-    mirror_hold: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
     #: rate coding of the inputs (:func:`.io_mapping.spike_trains`), stored in the module file
     coding: str = attrs.field(default="deterministic", validator=attrs.validators.in_(
         ("deterministic", "bernoulli")))
@@ -198,7 +197,7 @@ class CoDiTask:
         arena: a checkpoint made in another room (an edited scenario or training arena)
         must not be resumed as this one."""
         d = attrs.asdict(self)
-        for key, default in (("backend", "khepera"), ("mirror", False), ("mirror_hold", 0.0),
+        for key, default in (("backend", "khepera"), ("mirror", False),
                              ("coding", "deterministic")):
             if d[key] == default:  # defaults of later versions left out: older checkpoints resume
                 del d[key]
@@ -244,7 +243,7 @@ class CoDiTask:
         tiled = np.tile(starts, (n, 1))
         step = room.backend.reset(tiled, seeds)
         score = np.zeros(n * k)
-        mirror = Mirror(ctl.reading.poses, self.mirror_hold) if self.mirror else None
+        mirror = Mirror(ctl.reading.poses) if self.mirror else None
         for _ in range(self.steps):
             values = io.pick(step.readings)  # mirrored as a scenario's module is run
             speeds = ctl.act(values) if mirror is None else mirror.act(ctl, values)
