@@ -8,6 +8,7 @@ rate-coding phases and the CA state carried between steps must stay equal too.
 
 from __future__ import annotations
 
+import attrs
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -20,13 +21,18 @@ from cambrain.plugins.khepera.spec import khepera_spec
 SPEC = khepera_spec()
 
 
-def pair(name: str, reading: str) -> tuple[Controller, Controller]:
+def pair(name: str, reading: str,
+         coding: str = "deterministic") -> tuple[Controller, Controller]:
+    """Two controllers of a shipped module with the given input coding (the compiled path
+    is the deterministic one; a Bernoulli module takes the array path, from equal rngs)."""
     module = load_shipped(name)
+    io = attrs.evolve(module.io, coding=coding)
     made = []
     for _ in range(2):
-        grown = grow(module.chromosome, module.io, torus=module.torus)
+        grown = grow(module.chromosome, io, torus=module.torus)
         made.append(Controller(grown, threshold=module.threshold, max_speed=SPEC.max_speed,
                                reading=SPEC.reading(reading)))
+        made[-1].reset(np.random.default_rng(7))
     return made[0], made[1]
 
 
@@ -36,9 +42,10 @@ readings = st.lists(st.lists(st.integers(0, 1023), min_size=8, max_size=8),
 
 @settings(max_examples=30, deadline=None)
 @given(readings, st.booleans(), st.sampled_from([("avoid_obstacle", "ir"),
-                                                 ("follow_light", "light")]))
-def test_act_one_equals_act_step_for_step(rows, mirrored, which):
-    fast, ref = pair(*which)
+                                                 ("follow_light", "light")]),
+       st.sampled_from(["deterministic", "bernoulli"]))
+def test_act_one_equals_act_step_for_step(rows, mirrored, which, coding):
+    fast, ref = pair(*which, coding)
     spec = SPEC.reading(which[1])
     perm = mirror_permutation(spec.poses) if mirrored else np.arange(8)
     for row in rows:

@@ -4,7 +4,8 @@ Figure 11 of the paper: as the battery runs down the robot follows the light int
 recharge area and recharges there; it goes on living far beyond one battery (2500 steps).
 The network can lose its way beyond near_recharge, where only going straight and avoiding
 are executable (docs/codi.md); with the simulator's motion noise on and the modules run
-mirrored (as in every arena now), 18 of seeds 1-30 live 20,000 steps (21 unmirrored).
+mirrored (as in every arena now), with the round-3 modules (docs/codi.md), 30 of seeds 1-30
+live 20,000 steps (18 with the round-1 modules mirrored, 21 unmirrored).
 """
 
 from __future__ import annotations
@@ -41,18 +42,35 @@ def test_the_robot_outlives_its_first_battery_and_mostly_lives_to_the_end(runs):
     assert len(lived) >= len(SEEDS) - 1, lived
 
 
-def test_low_battery_leads_to_following_light_then_recharging(runs):
-    """Figure 11: every recharge from below half a battery is done by the recharging
-    behaviour, right after the robot followed the light; and it happens in some runs."""
-    seen = 0
+def _charges(scenario, h):
+    """Steps in which the battery rose, and the battery before each."""
+    battery = np.r_[scenario.robot.battery.initial, h.battery]
+    charged = np.flatnonzero(np.diff(battery) > 0)
+    return charged, battery[charged]
+
+
+def test_every_recharge_is_done_by_the_recharging_behaviour(runs):
     for _, (scenario, _, h) in runs.items():
-        battery = np.r_[scenario.robot.battery.initial, h.battery]
-        charged = np.flatnonzero(np.diff(battery) > 0)
-        for step in charged:
+        charged, _ = _charges(scenario, h)
+        assert len(charged) > 0
+        assert {h.selected[step] for step in charged} == {"recharging_battery"}
+
+
+def test_low_battery_leads_to_following_light_then_recharging():
+    """Figure 11: a recharge from below half a battery comes right after the robot followed
+    the light. The shipped modules recharge before the battery is down to half in most
+    runs from a full battery, so these start at 1,000 of 2,500."""
+    seen = 0
+    for seed in (1, 2, 3, 4):
+        scenario = load_scenario(ARENAS / "simple.toml", [
+            f"scenario.seed={seed}", "scenario.max_steps=3000", "robot.battery.initial=1000"])
+        h = History()
+        run_scenario(scenario, observers=[h])
+        charged, before = _charges(scenario, h)
+        for step in charged[before < 0.5 * scenario.robot.battery.max]:
             assert h.selected[step] == "recharging_battery"
-            if battery[step] < 0.5 * scenario.robot.battery.max:
-                seen += 1
-                assert "following_light" in h.selected[max(0, step - 300):step]
+            assert "following_light" in h.selected[max(0, step - 300):step], (seed, step)
+            seen += 1
     assert seen >= 2
 
 

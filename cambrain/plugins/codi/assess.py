@@ -29,6 +29,7 @@ from cambrain.core.batched import BatchedBackend, make_batched
 
 from .chromosome import random_chromosomes
 from .controller import Controller
+from .mirror import Mirror
 from .module_file import ModuleFile, load_shipped
 from .tasks import floreano_mondada, proximity, wheel_speeds
 
@@ -53,11 +54,15 @@ class Assessment:
     fitness: float             # Floreano-Mondada fitness, mean over robot-steps
 
 
-def codi_policy(module: ModuleFile, seed: int = 0) -> Policy:
-    """A module file driving every robot (its wheel speeds at the backend's limit)."""
+def codi_policy(module: ModuleFile, seed: int = 0, mirror: bool = False) -> Policy:
+    """A module file driving every robot (its wheel speeds at the backend's limit);
+    ``mirror``: run as a scenario's ``mirror = true`` runs it (the arenas do)."""
     def make(spec: BackendSpec, n: int) -> Act:
         ctl = Controller.for_module(module, spec, copies=n)
         ctl.reset(np.random.default_rng(seed))
+        if mirror:
+            reflect = Mirror(ctl.reading.poses)
+            return lambda readings: reflect.act(ctl, ctl.io.pick(readings))
         return lambda readings: ctl.act(ctl.io.pick(readings))
 
     return make
@@ -87,12 +92,12 @@ def module_policy(make_module: Callable[[], object]) -> Policy:
     return make
 
 
-def random_codi(like: ModuleFile, seed: int = 0) -> Policy:
+def random_codi(like: ModuleFile, seed: int = 0, mirror: bool = False) -> Policy:
     """A random chromosome of the same shape and density as ``like`` (the null model)."""
     density = float(like.chromosome.seed.mean())
     chrom = random_chromosomes(np.random.default_rng(seed), 1, like.chromosome.space,
                                neuron_density=max(density, 0.01))
-    return codi_policy(attrs.evolve(like, chromosome=chrom))
+    return codi_policy(attrs.evolve(like, chromosome=chrom), mirror=mirror)
 
 
 def batched(arena: Arena, seed: int = 0, backend: str = "khepera") -> BatchedBackend:
@@ -161,21 +166,25 @@ def main(argv: list[str] | None = None) -> None:
     n = args.robots
     rows = []
     poses = start_poses(chaotic, n, args.seed)
-    rows += [assess("avoid_obstacle: evolved CoDi", codi_policy(avoid), chaotic, poses,
+    rows += [assess("avoid_obstacle: evolved CoDi", codi_policy(avoid, mirror=True), chaotic,
+                    poses,
                     args.steps, args.seed),
              assess("avoid_obstacle: Braitenberg", module_policy(AvoidObstacle), chaotic,
                     poses, args.steps, args.seed),
-             assess("avoid_obstacle: random CoDi", random_codi(avoid, args.seed), chaotic,
+             assess("avoid_obstacle: random CoDi", random_codi(avoid, args.seed, mirror=True),
+                    chaotic,
                     poses, args.steps, args.seed)]
     lamp = simple.lamps[0]
     cand = start_poses(simple, 20 * n, args.seed)
     d = np.hypot(cand[:, 0] - lamp.x, cand[:, 1] - lamp.y)
     lposes = cand[(d > 250) & (d < lamp.reach)][:n]
-    rows += [assess("follow_light: evolved CoDi", codi_policy(light), simple, lposes,
+    rows += [assess("follow_light: evolved CoDi", codi_policy(light, mirror=True), simple,
+                    lposes,
                     args.steps, args.seed),
              assess("follow_light: Braitenberg", module_policy(FollowLight), simple, lposes,
                     args.steps, args.seed),
-             assess("follow_light: random CoDi", random_codi(light, args.seed), simple,
+             assess("follow_light: random CoDi", random_codi(light, args.seed, mirror=True),
+                    simple,
                     lposes, args.steps, args.seed)]
     print("| module | robots x steps | collision rate | collisions / 1000 steps | "
           "forward speed (mm/s) | reached the lamp | F&M fitness |")
