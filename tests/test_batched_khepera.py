@@ -11,6 +11,7 @@ from cambrain.core import RobotSpec, default_registry, load_scenario
 from cambrain.core.batched import BatchedBackend, make_batched
 from cambrain.core.types import MotorCommand
 from cambrain.plugins.khepera import KheperaBackend
+from cambrain.plugins.khepera.batch import KheperaBatch
 
 from .conftest import ARENAS
 
@@ -68,3 +69,73 @@ def test_bad_parameters_are_refused_when_the_batch_is_made():
     with pytest.raises(ValueError, match=r"noise\.bogus"):
         make_batched("khepera", arena=ARENA, noise={"bogus": 1})
 
+
+
+def _single_run(start, seed, commands):
+    """Observations of a fresh single robot from ``start`` with ``seed`` driven by
+    ``commands`` [T, 2]: the reset's, then each step's (ir, light, pose, collided)."""
+    x, y, heading = start
+    single = KheperaBackend(ARENA, RobotSpec(x, y, heading), noise=NOISE)
+    out = [single.reset(seed)]
+    out += [single.step(MotorCommand(*c)) for c in commands]
+    return [(p.readings["ir"], p.readings["light"], [p.pose.x, p.pose.y, p.pose.heading],
+             p.info["collided"]) for p in out]
+
+
+def _same(row, step, i):
+    ir, light, pose, collided = row
+    assert np.array_equal(ir, step.readings["ir"][i])
+    assert np.array_equal(light, step.readings["light"][i])
+    assert pose == step.pose[i].tolist()
+    assert collided == step.facts["collided"][i]
+
+
+@pytest.mark.parametrize(("n", "reset_at"), [(3, 37), (6, 64), (6, 100)])
+def test_a_reset_of_some_robots_leaves_the_others_alone(n, reset_at):
+    """Robots driven into the walls (so that a reset robot leaves open contacts behind);
+    robots 0 and n-1 are reset at ``reset_at`` (mid noise block, at a block's end, after
+    one), mid-run: each is then a fresh single robot with its new start and seed, and the
+    others are their uninterrupted single runs."""
+    batch = make_batched("khepera", arena=ARENA, noise=NOISE)
+    rng = np.random.default_rng(n)
+    starts = batch.free_poses(n, rng, clearance=20.0)
+    seeds = list(range(100, 100 + n))
+    toward = np.tile([80.0, 78.0], (220, n, 1)) + rng.uniform(-4, 4, (220, n, 2))
+    batch.reset(starts, seeds)
+    steps = [batch.step(c) for c in toward[:reset_at]]
+    reset = np.zeros(n, bool)
+    reset[[0, n - 1]] = True
+    assert steps[-1].facts["collided"][reset].any() or reset_at < 60
+    new_starts = starts.copy()
+    new_starts[reset] = batch.free_poses(2, rng, clearance=20.0)
+    new_seeds = [s + 1000 if r else s for s, r in zip(seeds, reset, strict=True)]
+    first = batch.reset(new_starts, new_seeds, mask=reset)
+    assert first.n == 2 and not first.facts["collided"].any()
+    after = [batch.step(c) for c in toward[reset_at:]]
+    for j, i in enumerate(np.flatnonzero(reset)):
+        runs = _single_run(new_starts[i], new_seeds[i], toward[reset_at:, i])
+        _same(runs[0], first, j)
+        for row, step in zip(runs[1:], after, strict=True):
+            _same(row, step, i)
+        assert any(s.facts["collided"][i] for s in after)  # it met a wall again
+    for i in np.flatnonzero(~reset):
+        runs = _single_run(starts[i], seeds[i], toward[:, i])
+        for row, step in zip(runs[1:], steps + after, strict=True):
+            _same(row, step, i)
+
+
+def test_a_reset_of_some_robots_is_refused_when_it_cannot_be_done():
+    batch = make_batched("khepera", arena=ARENA)
+    starts = batch.free_poses(3, np.random.default_rng(0))
+    with pytest.raises(RuntimeError, match="reset all robots"):
+        KheperaBatch(ARENA, 3).reset(starts, [1, 2, 3], mask=np.array([True, False, False]))
+    batch.reset(starts)
+    with pytest.raises(ValueError, match=r"mask must be a bool array of shape \(3,\)"):
+        batch.reset(starts, [1, 2, 3], mask=np.array([1, 0, 0]))
+    with pytest.raises(ValueError, match="keeps the batch's 3 robots"):
+        batch.reset(starts[:2], [1, 2], mask=np.array([True, False]))
+    bad = starts.copy()
+    bad[2] = [5.0, 5.0, 0.0]
+    with pytest.raises(ValueError, match="overlaps a wall"):
+        batch.reset(bad, [1, 2, 3], mask=np.array([False, False, True]))
+    batch.reset(bad, [1, 2, 3], mask=np.array([True, False, False]))  # row 2 not reset

@@ -32,33 +32,41 @@ def point_registry() -> Registry:
     return Registry(extra=[NoisyPointPlugin()])
 
 
-def agree(vector, singles, seed: int, steps: int, rng: np.random.Generator) -> int:
+def agree(vector, singles, seed: int, steps: int, rng: np.random.Generator,
+          low: float = -1.0) -> tuple[int, int]:
     """Step ``vector`` and the single envs with the same actions (single i reset with
     ``seed + i``, and reset again the step after its episode ends, as NEXT_STEP autoreset
-    does); assert every observation, reward and flag agrees; return how many episodes ended."""
+    does), actions uniform in [low, 1); assert every observation, reward, flag, fact and
+    pose agrees; return how many
+    episodes ended, and at how many steps some robots were reset while others went on."""
     n = vector.num_envs
     obs, _ = vector.reset(seed=seed)
     for i, env in enumerate(singles):
         single_obs, _ = env.reset(seed=seed + i)
         for k, v in single_obs.items():
             np.testing.assert_array_equal(obs[k][i], v)
-    done, ended = np.zeros(n, bool), 0
+    done, ended, partial = np.zeros(n, bool), 0, 0
     for _ in range(steps):
-        actions = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        actions = rng.uniform(low, 1, (n, 2)).astype(np.float32)
         obs, reward, terminated, truncated, info = vector.step(actions)
         for i, env in enumerate(singles):
             if done[i]:
-                single = (*env.reset(), 0.0, False, False)
-                single_obs, r, te, tr = single[0], single[2], single[3], single[4]
+                single_obs, single_info = env.reset()
+                r, te, tr = 0.0, False, False
             else:
                 single_obs, r, te, tr, single_info = env.step(actions[i])
-                np.testing.assert_array_equal(info["pose"][i], single_info["pose"])
+            np.testing.assert_array_equal(info["pose"][i], single_info["pose"])
+            for fact in set(single_info) - {"pose", "time", "seed"}:
+                assert info[fact][i] == single_info[fact], (i, fact)
+            # time: the fleet's clock minus the reset's, within a rounding of the sum
+            assert abs(info["time"][i] - single_info["time"]) < 1e-9
             for k, v in single_obs.items():
                 np.testing.assert_array_equal(obs[k][i], v, err_msg=f"robot {i} {k}")
             assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
+        partial += int(done.any() and not done.all())
         done = terminated | truncated
         ended += int(done.sum())
-    return ended
+    return ended, partial
 
 
 def test_it_is_a_vector_env_of_its_own_made_by_make_vec():
@@ -76,26 +84,46 @@ def test_it_is_a_vector_env_of_its_own_made_by_make_vec():
     envs.close()
 
 
-def test_khepera_robot_i_is_the_single_env_with_seed_s_plus_i():
-    """Lockstep over single Khepera backends until the batched one can reset some robots;
-    episodes truncated at 40 steps, so autoresets happen."""
+@pytest.mark.parametrize("n", [3, 6])
+def test_khepera_robot_i_is_the_single_env_with_seed_s_plus_i(n):
+    """Over the batched Khepera (partial resets of its pymunk space and noise streams):
+    episodes end at the first collision, at different steps for different robots, so
+    robots are reset while the others go on; each is ``gymnasium.make``'s single env with
+    seed s + i, bit for bit. n = 6 also takes the batch's paths for more than 4 robots."""
+    scenario = str(ARENAS / "simple.toml")
+    vector = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                                scenario=scenario, terminate_when=["collided"],
+                                max_steps=400)
+    assert vector.batched
+    singles = [gymnasium.make(ENV_ID, scenario=scenario, terminate_when=["collided"],
+                              max_steps=400) for _ in range(n)]
+    ended, partial = agree(vector, singles, seed=20, steps=500, rng=np.random.default_rng(1),
+                           low=0.2)
+    assert ended >= n and partial >= 5
+    vector.close()
+
+
+def test_khepera_lockstep_robot_i_is_the_single_env_with_seed_s_plus_i():
+    """The fallback: N single Khepera backends in lockstep; episodes truncated at 40."""
     scenario = str(ARENAS / "noisy.toml")
-    vector = ScenarioVectorEnv(scenario, num_envs=3, max_steps=40)
+    vector = ScenarioVectorEnv(scenario, num_envs=3, max_steps=40, batched=False)
+    assert not vector.batched
     singles = [ScenarioEnv(scenario, max_steps=40) for _ in range(3)]
-    ended = agree(vector, singles, seed=20, steps=130, rng=np.random.default_rng(1))
+    ended, _ = agree(vector, singles, seed=20, steps=130, rng=np.random.default_rng(1))
     assert ended == 9  # three episodes of 40 steps each, plus the reset steps
 
 
 def test_batched_robot_i_is_the_single_env_with_seed_s_plus_i():
-    """Over a batched backend (the core's battery per robot, partial resets): episodes end
-    when the battery is empty, at different steps for different robots."""
+    """Over a batched backend (the core's battery per robot): episodes end when the
+    battery is empty (with these actions, at the same step for every robot: the Khepera
+    test above has the partial resets)."""
     batch = NoisyPointBatch(point_scenario().arena)
     vector = ScenarioVectorEnv(point_scenario(), num_envs=4, registry=point_registry(),
                                batch=batch, terminate_when=["bumped"])
     assert vector.batched
     singles = [ScenarioEnv(point_scenario(), registry=point_registry(),
                            terminate_when=["bumped"]) for _ in range(4)]
-    ended = agree(vector, singles, seed=5, steps=300, rng=np.random.default_rng(2))
+    ended, _ = agree(vector, singles, seed=5, steps=300, rng=np.random.default_rng(2))
     assert ended >= 8
     vector.close()
     assert batch.closed == 1

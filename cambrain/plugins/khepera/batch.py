@@ -32,6 +32,7 @@ from cambrain.core.arena import Arena
 
 from . import params
 from .noise import NoiseStream
+from .partial_reset import place
 from .physics import DriveWorld
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE
 from .sensing import Sensing
@@ -85,25 +86,41 @@ class KheperaBatch:
         self.time = 0.0
 
     def reset(self, starts: np.ndarray,
-              seeds: Sequence[int | np.random.SeedSequence] | None = None) -> BatchObservation:
-        """Put robot i at ``starts[i]`` (x, y, heading rad), at rest; seed its noise."""
+              seeds: Sequence[int | np.random.SeedSequence] | None = None,
+              mask: np.ndarray | None = None) -> BatchObservation:
+        """Put robot i at ``starts[i]`` (x, y, heading rad), at rest; seed its noise.
+
+        With ``mask`` ([N] bool, after a first reset), only the robots where it is True
+        are reset (``starts`` and ``seeds`` still have N rows; the others' are ignored) and
+        the observation has their rows only; the other robots go on untouched, and each
+        reset robot then runs as a fresh single robot with its start and seed would."""
         starts = np.asarray(starts, float)
         if starts.shape != (self.n, 3) or not np.all(np.isfinite(starts)):
             raise ValueError(f"starts must be a finite array of shape ({self.n}, 3)")
+        which = np.ones(self.n, bool) if mask is None else _mask(mask, self.n)
         clear = self.world.clearance(starts[:, :2]) - ROBOT_RADIUS
-        if np.any(clear < 0.0):
-            i = int(np.argmin(clear))
+        if np.any(clear[which] < 0.0):
+            i = int(np.argmin(np.where(which, clear, np.inf)))
             raise ValueError(f"start pose {starts[i].tolist()} overlaps a wall or obstacle "
                              f"by {-clear[i]:.1f} mm")
         if seeds is None:
             seeds = np.random.SeedSequence(self.seed).spawn(self.n)
         elif len(seeds) != self.n:
             raise ValueError(f"need {self.n} seeds, got {len(seeds)}")
-        self._noise = NoiseStream(self.noise, seeds)
-        self.time = 0.0
-        poses = self.physics.reset(starts)
-        zeros = np.zeros((self.n, 2))
-        return BatchObservation(*self._observe(poses, np.zeros(self.n, bool), zeros))
+        if which.all():
+            self._noise = NoiseStream(self.noise, seeds)
+            self.time = 0.0
+            poses = self.physics.reset(starts)
+            zeros = np.zeros((self.n, 2))
+            return BatchObservation(*self._observe(poses, np.zeros(self.n, bool), zeros))
+        if self._noise is None:
+            raise RuntimeError("reset all robots (no mask) before resetting some of them")
+        idx = np.flatnonzero(which)
+        poses = place(self.physics, idx, starts)[idx]
+        noise = self._noise.restart(idx.tolist(), [seeds[i] for i in idx])
+        zeros = np.zeros((len(idx), 2))
+        return BatchObservation(*self._observe(poses, np.zeros(len(idx), bool), zeros,
+                                               noise))
 
     def step(self, commands: np.ndarray) -> BatchObservation:
         """Drive every robot for ``dt`` with ``commands`` [N, 2] (mm/s); clamped, noised."""
@@ -134,3 +151,11 @@ class KheperaBatch:
         pose[:, 2] = (pose[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
         d = np.minimum(lamp_distance, NO_LAMP_DISTANCE)
         return ir, light, pose, collided, d, wheels, self.time
+
+
+def _mask(mask: Any, n: int) -> np.ndarray:
+    which = np.asarray(mask)
+    if which.shape != (n,) or which.dtype != bool:
+        raise ValueError(f"mask must be a bool array of shape ({n},), got "
+                         f"{which.dtype} {which.shape}")
+    return which

@@ -55,15 +55,21 @@ class KheperaBatchedBackend:
         return self.batch.world.clearance(xy)
 
     def reset(self, starts: np.ndarray,
-              seeds: Sequence[int | np.random.SeedSequence] | None = None) -> BatchStep:
+              seeds: Sequence[int | np.random.SeedSequence] | None = None,
+              mask: np.ndarray | None = None) -> BatchStep:
+        """All robots (a new batch if N changes), or with ``mask`` ([N] bool) only those
+        where it is True, the others going on untouched; the step has the reset rows."""
         starts = np.asarray(starts, float)
         n = len(starts) if starts.ndim == 2 else 0
         if n < 1:
             raise ValueError(f"starts must be an array of shape (N, 3), N >= 1; got shape "
                              f"{starts.shape}")
         if n != self.batch.n:
+            if mask is not None:
+                raise ValueError(f"a reset of some robots (mask=) keeps the batch's "
+                                 f"{self.batch.n} robots; got {n} starts")
             self.batch = self._make(n)
-        obs = self.batch.reset(starts, seeds)
+        obs = self.batch.reset(starts, seeds, mask=mask)
         return self._step(obs.ir, obs.light, obs.pose, obs.collided, obs.distance_to_light,
                           obs.wheel_speeds, obs.time)
 

@@ -82,10 +82,23 @@ class NoiseStream:
         self._rows: list[NoiseRow] = []
 
     def _refill(self) -> None:
-        draws = np.empty((len(self.rngs), self.block, _PER_STEP))
-        for rng, out in zip(self.rngs, draws, strict=True):
+        self._u = np.empty((len(self.rngs), self.block, _PER_STEP))
+        for rng, out in zip(self.rngs, self._u, strict=True):
             rng.random(out=out)  # in place: no per-robot temporaries to stack
-        u = draws.transpose(1, 0, 2)  # [block, N, 26]
+        self._m = None
+        if self.motion_rngs is not None:
+            self._m = np.empty((len(self.motion_rngs), self.block, 2))
+            for rng, out in zip(self.motion_rngs, self._m, strict=True):
+                rng.random(out=out)
+        self._rows = self._derive(self._u, self._m)
+        self._k = 0
+
+    def _derive(self, draws: np.ndarray, motion: np.ndarray | None) -> list[NoiseRow]:
+        """The rows of the uniforms ``draws`` [N, steps, 26] (and ``motion`` [N, steps, 2]
+        when motion noise is on), one per step; each value depends on its own uniforms
+        only, so a robot's rows do not depend on which robots share the block."""
+        u = draws.transpose(1, 0, 2)  # [steps, N, 26]
+        steps = len(u)
         n = self.noise
 
         def gain(cols: slice, amp: float) -> np.ndarray:
@@ -96,25 +109,49 @@ class NoiseStream:
             np.zeros_like(u[:, :, 8:16])
         light = gain(slice(16, 24), n.light)
         wheels = gain(slice(24, 26), n.wheels)
-        if self.motion_rngs is not None:
-            wheels = wheels * self._motion()
-        ir_blank = light_blank = [None] * self.block  # big batches rarely see nothing at all
-        if len(self.rngs) <= SMALL_BATCH:
+        if motion is not None:
+            wheels = wheels * self._motion(motion)
+        ir_blank = light_blank = [None] * steps  # big batches rarely see nothing at all
+        if draws.shape[0] <= SMALL_BATCH:
             ir_blank, light_blank = blank_counts(ir_mult, bg, light)
-        self._rows = [NoiseRow(ir_mult[k], bg[k], light[k], wheels[k], ir_blank[k],
-                               light_blank[k]) for k in range(self.block)]
-        self._k = 0
+        return [NoiseRow(ir_mult[k], bg[k], light[k], wheels[k], ir_blank[k], light_blank[k])
+                for k in range(steps)]
 
-    def _motion(self) -> np.ndarray:
-        """Per-wheel factors [block, N, 2] of the common (translation) and differential
-        (rotation) motion noise."""
-        m = np.empty((len(self.motion_rngs), self.block, 2))
-        for rng, out in zip(self.motion_rngs, m, strict=True):
-            rng.random(out=out)
-        m = 2.0 * m.transpose(1, 0, 2) - 1.0  # [block, N, 2] in [-1, 1)
+    def _motion(self, draws: np.ndarray) -> np.ndarray:
+        """Per-wheel factors [steps, N, 2] of the common (translation) and differential
+        (rotation) motion noise, from uniforms [N, steps, 2]."""
+        m = 2.0 * draws.transpose(1, 0, 2) - 1.0  # [steps, N, 2] in [-1, 1)
         common = 1.0 + self.noise.translation * m[:, :, 0]
         diff = self.noise.rotation * m[:, :, 1]
         return np.stack([common - diff, common + diff], axis=-1)
+
+    def restart(self, robots: Sequence[int],
+                seeds: Sequence[int | np.random.SeedSequence]) -> NoiseRow:
+        """Give ``robots`` fresh generators seeded by ``seeds`` (one each) and return their
+        first row (one row per such robot), the others' streams untouched.
+
+        A fresh robot's stream is its generator's uniforms in order, 26 (and 2 motion) per
+        step: the first step's are drawn here, the rest of the current block is redrawn
+        from where that leaves the generator, and later blocks continue it; so a restarted
+        robot gets, step for step, the noise of a new stream with its seed."""
+        m = len(robots)
+        first = np.empty((m, 1, _PER_STEP))
+        first_motion = None if self.motion_rngs is None else np.empty((m, 1, 2))
+        k = self._k
+        for j, (i, seed) in enumerate(zip(robots, seeds, strict=True)):
+            rng = self.rngs[i] = np.random.default_rng(seed)
+            rng.random(out=first[j])
+            if k < self.block:
+                rng.random(out=self._u[i, k:])
+            if self.motion_rngs is not None:
+                mrng = self.motion_rngs[i] = np.random.default_rng(motion_seed(seed))
+                mrng.random(out=first_motion[j])
+                if k < self.block:
+                    mrng.random(out=self._m[i, k:])
+        if k < self.block:
+            self._rows[k:] = self._derive(self._u[:, k:],
+                                          None if self._m is None else self._m[:, k:])
+        return self._derive(first, first_motion)[0]
 
     def next(self) -> NoiseRow:
         if self._k >= self.block:
