@@ -6,13 +6,16 @@ moved instead, and left in the state a freshly built space gives it: its shape i
 out of the space and put back, which drops its contacts (chipmunk calls their separate
 callbacks, so the touch counts fall) and their cached impulses, which would otherwise
 warm-start a new contact with the same wall; its drive joints are replaced by new ones,
-whose accumulated impulses (chipmunk warm-starts joints too) are 0 as a new robot's are;
+whose accumulated impulses (chipmunk warm-starts joints too) are 0 as a new robot's are
+(in the tests the solver ends at the same velocities either way, as the drive is far from
+its force limits; a saturated drive would not);
 its body and its control body are placed at the start with no velocity, the control body
 at angle 0 as a new one is, and the body's bias velocity (the push out of a wall that
 chipmunk's solver leaves for the next position update, not exposed by pymunk) is spent by
-a position update of 0 s, which leaves the pose as it is and zeroes the bias. The robots never touch each other, so nothing else in the
-space refers to it. ``tests/test_batched_khepera.py`` checks a reset robot against a
-fresh single one, bit for bit, after it left a wall contact behind.
+a position update of 0 s, which leaves the pose as it is and zeroes the bias. The robots
+never touch each other, so nothing else in the space refers to it.
+``tests/test_batched_khepera.py`` checks a reset robot against a fresh single one, bit for
+bit, after it left a wall contact behind (without the bias step it is off by microns).
 """
 
 from __future__ import annotations
