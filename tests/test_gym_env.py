@@ -201,11 +201,13 @@ def test_a_gym_table_in_the_scenario_file_and_gym_overrides(tmp_path):
 @pytest.mark.parametrize(("keys", "key", "says"), [
     ({"terminate_when": ["colided"]}, "gym.terminate_when", "'colided' is not a fact"),
     ({"reward": {"facts": {"colided": 1.0}}}, "gym.reward.facts.colided", "its facts: "),
-    ({"reward": {"alive": "yes"}}, "gym.reward.alive", "expected a finite number"),
+    ({"reward": {"alive": "yes"}}, "gym.reward.alive",
+     "expected a number, got string 'yes'; allowed: -1e+09 <= value <= 1e+09"),
     ({"reward": {"bonus": 1.0}}, "gym.reward.bonus", "allowed keys: alive, battery"),
-    ({"max_steps": 0}, "gym.max_steps", "expected an integer in 1.."),
+    ({"max_steps": 0}, "gym.max_steps",
+     "0 is out of range: expected 1 <= value <= 100,000,000"),
     ({"action_units": "rpm"}, "gym.action_units", "'fraction', 'mm/s'"),
-    ({"horizon": 5}, "gym.horizon", "allowed keys: max_steps"),
+    ({"horizon": 5}, "gym.horizon", "allowed keys: action_units, max_steps, reward"),
 ])
 def test_bad_gym_settings_name_their_key(keys, key, says):
     with pytest.raises(ScenarioError) as err:

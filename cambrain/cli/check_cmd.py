@@ -21,6 +21,8 @@ import numpy as np
 from rich.markup import escape
 
 from cambrain.core import CambrainError, ScenarioError, build, default_registry, load_scenario
+from cambrain.core.errors import raise_all
+from cambrain.core.gym_table import fact_problems, gym_table
 from cambrain.core.run import Run, StepFailure, check_command
 from cambrain.core.types import MotorCommand
 
@@ -42,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
     registry = default_registry()
     scenario = load_scenario(args.scenario, args.overrides, registry=registry)
     built = build(scenario, registry)
+    facts = fact_problems(gym_table(scenario.raw), built.spec)  # [gym] names built facts
+    if facts:
+        raise_all([e.located(file=args.scenario) for e in facts])
     try:
         dry_step(built)
     except CambrainError as exc:

@@ -14,6 +14,7 @@ from typing import Annotated, Any
 
 from pydantic import ConfigDict, Field
 
+from .gym_table import GymTable
 from .limits import (
     ARENA_SIZE,
     DT,
@@ -120,6 +121,8 @@ class ScenarioFile(Table):
     behaviors: Annotated[dict[ComponentName, BehaviorTable],
                          Field(min_length=1, max_length=MAX_ENTRIES)]
     arbiter: Component
+    gym: GymTable = Field(GymTable(), description="reward and termination for "
+                          "cambrain.gym's environments; cambrain run ignores it")
 
 
 #: the registry category of each kind-carrying table of a scenario

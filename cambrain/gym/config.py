@@ -16,12 +16,13 @@ keyword arguments (``gymnasium.make(..., max_steps=2000)``). The default is surv
 - ``action_units`` (default ``"fraction"``): see :mod:`cambrain.core.observation`.
 
 A misspelt key or fact is refused naming its key (``gym.reward.facts.colided``) and what
-is allowed, as the scenario's other keys are.
+is allowed, as the scenario's other keys are: the table's schema is the core's
+(:mod:`cambrain.core.gym_table`), so ``cambrain check`` validates it too, with the same
+bounds and messages.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -29,13 +30,8 @@ import attrs
 import numpy as np
 
 from cambrain.core import BackendSpec, ScenarioError
-from cambrain.core.observation import ACTION_UNITS
-from cambrain.core.scenario import MAX_STEPS_LIMIT
-
-KEYS = ("max_steps", "terminate_when", "reward", "action_units")
-REWARD_KEYS = ("alive", "battery", "facts", "terminal")
-#: magnitude beyond which a reward weight is refused (a sum over a long episode stays finite)
-LARGEST_WEIGHT = 1e9
+from cambrain.core.errors import raise_all
+from cambrain.core.gym_table import fact_problems, gym_table
 
 
 @attrs.frozen
@@ -73,64 +69,19 @@ class GymConfig:
         return done
 
 
-def _number(value: Any, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) \
-            or not math.isfinite(value) or abs(value) > LARGEST_WEIGHT:
-        raise ScenarioError(f"expected a finite number within +-{LARGEST_WEIGHT:g}, got "
-                            f"{value!r}", key=key)
-    return float(value)
-
-
-def _table(value: Any, key: str, allowed: tuple[str, ...] | None) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise ScenarioError(f"expected a table, got {value!r}", key=key)
-    for name in value:
-        if allowed is not None and name not in allowed:
-            raise ScenarioError(f"unknown key '{name}' (allowed keys: {', '.join(allowed)})",
-                                key=f"{key}.{name}")
-    return value
-
-
-def _fact(name: Any, key: str, spec: BackendSpec) -> str:
-    if name not in spec.fact_names:
-        known = ", ".join(spec.fact_names) or "none"
-        raise ScenarioError(f"{name!r} is not a fact of the backend (its facts: {known})",
-                            key=key)
-    return name
-
-
 def parse_config(table: Mapping[str, Any], spec: BackendSpec, default_steps: int,
                  file: str | None = None) -> GymConfig:
-    """The ``[gym]`` table (with the keyword arguments merged in) checked against ``spec``;
-    an error names ``file`` (the scenario's) and the key."""
+    """The ``[gym]`` table (with the keyword arguments merged in) validated against the
+    core's schema of it (:class:`cambrain.core.gym_table.GymTable`, the one ``cambrain
+    check`` uses) and its facts against ``spec``; an error names ``file`` and the key."""
     try:
-        return _parse(table, spec, default_steps)
+        t = gym_table({"gym": table})
+        raise_all(fact_problems(t, spec))
     except ScenarioError as exc:
         raise exc.located(file=file) from None
-
-
-def _parse(table: Mapping[str, Any], spec: BackendSpec, default_steps: int) -> GymConfig:
-    t = _table(table, "gym", KEYS)
-    steps = t.get("max_steps", default_steps)
-    if isinstance(steps, bool) or not isinstance(steps, int) \
-            or not 1 <= steps <= MAX_STEPS_LIMIT:
-        raise ScenarioError(f"expected an integer in 1..{MAX_STEPS_LIMIT:,}, got {steps!r}",
-                            key="gym.max_steps")
-    when = t.get("terminate_when", [])
-    if isinstance(when, str) or not isinstance(when, list | tuple):
-        raise ScenarioError(f"expected a list of fact names, got {when!r}",
-                            key="gym.terminate_when")
-    when = tuple(_fact(f, "gym.terminate_when", spec) for f in when)
-    r = _table(t.get("reward", {}), "gym.reward", REWARD_KEYS)
-    facts = _table(r.get("facts", {}), "gym.reward.facts", None)
-    reward = Reward(
-        alive=_number(r.get("alive", 1.0), "gym.reward.alive"),
-        battery=_number(r.get("battery", 0.0), "gym.reward.battery"),
-        facts={_fact(f, f"gym.reward.facts.{f}", spec): _number(w, f"gym.reward.facts.{f}")
-               for f, w in facts.items()},
-        terminal=_number(r.get("terminal", 0.0), "gym.reward.terminal"))
-    units = t.get("action_units", "fraction")
-    if units not in ACTION_UNITS:
-        raise ScenarioError(f"expected one of {', '.join(map(repr, ACTION_UNITS))}, got "
-                            f"{units!r}", key="gym.action_units")
-    return GymConfig(steps, when, reward, units)
+    r = t.reward
+    return GymConfig(t.max_steps if t.max_steps is not None else default_steps,
+                     tuple(t.terminate_when),
+                     Reward(alive=r.alive, battery=r.battery, facts=dict(r.facts),
+                            terminal=r.terminal),
+                     t.action_units)

@@ -1,8 +1,8 @@
 """A scenario for an environment: the file, its ``[gym]`` table and the overrides, built.
 
-The core's scenario format does not know a ``[gym]`` table (``cambrain check`` refuses
-it), so it is taken out before the rest is parsed; ``gym.*`` overrides apply to it, the
-others to the scenario, exactly as ``--set`` does.
+The core's scenario format declares the ``[gym]`` table's schema (so ``cambrain check``
+validates it with the rest of the file) and ignores it; here it is read, with the ``gym.*``
+overrides applied to it and the others to the scenario, exactly as ``--set`` does.
 """
 
 from __future__ import annotations
@@ -62,20 +62,17 @@ def load(scenario: str | Path | Scenario,
         raise ScenarioError("set the keys of the gym table one by one (gym.max_steps=...)",
                             key="gym")
     if isinstance(scenario, Scenario):
-        return (scenario.with_overrides(rest) if rest else scenario), \
-            apply_overrides({}, gym_pairs)
+        parsed = scenario.with_overrides(rest) if rest else scenario
+        return parsed, apply_overrides(dict(parsed.raw.get("gym", {})), gym_pairs)
     if not isinstance(scenario, str | Path):
         raise ScenarioError(f"scenario must be a path to a scenario file or a Scenario, got "
                             f"{type(scenario).__name__}")
     path = Path(scenario)
     raw = read_toml(path)
-    gym_table = raw.pop("gym", {})
     try:
-        if not isinstance(gym_table, dict):
-            raise ScenarioError(f"expected a table, got {gym_table!r}", key="gym")
         parsed = parse_scenario(raw, path=path)
         if rest:
             parsed = parsed.with_overrides(rest)
-        return parsed, apply_overrides(gym_table, gym_pairs)
+        return parsed, apply_overrides(dict(raw.get("gym", {})), gym_pairs)
     except ScenarioError as exc:
         raise exc.located(file=str(path)) from None
