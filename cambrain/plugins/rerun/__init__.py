@@ -14,6 +14,7 @@ from cambrain.core import CambrainError
 
 from .blueprint import run_blueprint
 from .logger import DEFAULT_SINK, RecordingFile, RerunLogger, sink_kind
+from .options import RerunOptions
 
 
 def logger_for_cli(scenario: Any, rerun_arg: str | None) -> RerunLogger:
@@ -56,5 +57,5 @@ def check_reachable(url: str, timeout: float = CONNECT_SECONDS) -> None:
                             "spawn") from None
 
 
-__all__ = ["DEFAULT_SINK", "RecordingFile", "RerunLogger", "logger_for_cli", "run_blueprint",
-           "sink_kind"]
+__all__ = ["DEFAULT_SINK", "RecordingFile", "RerunLogger", "RerunOptions", "logger_for_cli",
+           "run_blueprint", "sink_kind"]

@@ -24,6 +24,7 @@ from cambrain.core.atomic import replaceable, why_not_writable
 from .blueprint import run_blueprint
 from .cells import cell_image
 from .columns import StepColumns
+from .options import DEFAULT_SINK, RerunOptions, default, rerun_options
 from .scene import Body, log_arena
 
 try:
@@ -31,7 +32,6 @@ try:
 except ImportError:  # pragma: no cover (not POSIX: no lock, the rename still holds)
     fcntl = None  # type: ignore[assignment]
 
-DEFAULT_SINK = "runs/{name}-seed{seed}.rrd"
 URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 APPLICATION_ID = "cambrain"
 
@@ -132,12 +132,14 @@ class RerunLogger:
     renamed into place at the end (see the module docstring); :meth:`claim` takes it early.
     """
 
-    def __init__(self, sink: str = DEFAULT_SINK, *, chunk_steps: int = 2000,
-                 blueprint: bool = True) -> None:
-        self.kind = sink_kind(sink)
-        if chunk_steps < 1:
-            raise ValueError(f"chunk_steps must be >= 1, got {chunk_steps}")
-        self.sink, self.chunk_steps, self.send_blueprint = sink, chunk_steps, blueprint
+    Options = RerunOptions  # the declared schema of the arguments (:mod:`.options`)
+
+    def __init__(self, sink: str = DEFAULT_SINK, *, chunk_steps: int = default("chunk_steps"),
+                 blueprint: bool = default("blueprint")) -> None:
+        options = rerun_options(sink=sink, chunk_steps=chunk_steps, blueprint=blueprint)
+        self.kind = sink_kind(options.sink)
+        self.sink, self.chunk_steps = options.sink, options.chunk_steps
+        self.send_blueprint = options.blueprint
         self.rec: rr.RecordingStream | None = None
         self.path: Path | None = None
         self._columns: StepColumns | None = None
