@@ -92,7 +92,7 @@ def _check_task(name: str, task: Any, config: Any) -> None:
     except (ValueError, CambrainError) as exc:
         message = " ".join(str(exc).split())
         param = next((p for p in sorted(task.describe(), key=len, reverse=True)
-                      if message.startswith(p)), None)
+                      if message.startswith(p) or f"key '{p}'" in message), None)
         where = f"--param {param}: " if param else ""
         raise CambrainError(f"evolve {name}: {where}{message}") from None
 

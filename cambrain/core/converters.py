@@ -14,8 +14,10 @@ from typing import Any
 
 import attrs
 
-#: magnitude beyond which a parameter could overflow during a long run (as in core/limits)
-LARGEST = 1e12
+from .limits import MAX_PARAMETER
+
+#: magnitude beyond which a parameter could overflow during a long run (core/limits')
+LARGEST = MAX_PARAMETER
 
 
 def is_number(value: object) -> bool:
@@ -33,9 +35,11 @@ def _number(value: Any, field: attrs.Attribute) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ValueError(f"{_name(field)} must be a number, got {value!r}")
     value = float(value)
-    if not math.isfinite(value) or abs(value) > LARGEST:
-        raise ValueError(f"{_name(field)} must be a finite number within +-{LARGEST:g}, "
-                         f"got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{_name(field)}: {value!r} is not allowed: expected a finite number")
+    if abs(value) > LARGEST:  # worded as a schema's bound (core/validation.py)
+        raise ValueError(f"{_name(field)}: {value!r} is out of range: expected "
+                         f"-{LARGEST:g} <= value <= {LARGEST:g}")
     return value
 
 

@@ -23,10 +23,10 @@ from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
 
 import annotated_types as at
-from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, Strict, TypeAdapter, ValidationError
 from pydantic.fields import FieldInfo
 
-from .errors import ScenarioError
+from .errors import ParameterError, ScenarioError
 from .limits import COMPONENT_NAME, COMPONENT_NAME_RULE, FILE_NAME, FILE_NAME_RULE, join_key
 
 
@@ -344,3 +344,43 @@ def unknown_key(name: Any, allowed: Sequence[str]) -> str:
 
     listed = f"allowed keys: {', '.join(sorted(allowed))}" if allowed else "no keys allowed"
     return f"unknown key '{key_part(name)}' ({listed}){did_you_mean(name, allowed)}"
+
+
+# -- one schema for Python callers too ----------------------------------------------------
+
+_FIELDS: dict[tuple[type[BaseModel], str], tuple[Any, TypeAdapter[Any]]] = {}
+
+
+def _field_adapter(schema: type[BaseModel], name: str) -> tuple[Any, TypeAdapter[Any]]:
+    if (schema, name) not in _FIELDS:
+        field = schema.model_fields[name]
+        extra = (Field(description=field.description),) if field.description else ()
+        parts = (*field.metadata, *extra)
+        annotation = Annotated[(field.annotation, *parts)] if parts else field.annotation
+        _FIELDS[schema, name] = annotation, TypeAdapter(annotation)
+    return _FIELDS[schema, name]
+
+
+def check_field(schema: type[BaseModel], name: str, value: Any,
+                key: str | None = None) -> Any:
+    """``value`` validated against field ``name`` of ``schema``: its type, bounds and
+    choices, as a scenario's table is validated; a :class:`ParameterError` (a ValueError)
+    under ``key`` (default ``name``) in the words of a scenario error otherwise.
+
+    A component made directly in Python checks its arguments with this, so that each
+    bound is written once, in the kind's schema, and says the same thing both ways."""
+    annotation, adapter = _field_adapter(schema, name)
+    try:
+        return adapter.validate_python(value)
+    except ValidationError as exc:
+        first = problems(exc, annotation, key or name)[0]
+    raise ParameterError(first.detail, key=first.key)
+
+
+def schema_validator(schema: type[BaseModel], name: str | None = None) -> Any:
+    """An attrs validator checking an attribute against field ``name`` of ``schema``
+    (default: the attribute's alias or name) with :func:`check_field`."""
+    def validate(instance: Any, attribute: Any, value: Any) -> None:
+        field = name or attribute.alias or attribute.name
+        check_field(schema, field, value)
+    return validate

@@ -8,9 +8,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from cambrain.core import Behavior, BuildContext, Decision, MotorCommand, Params, Situation
-from cambrain.core.converters import is_number
 from cambrain.core.limits import MAX_PARAMETER
-from cambrain.core.validation import Integer, Number, one_of
+from cambrain.core.validation import Integer, Number, check_field, one_of
 
 KERNELS = ("gaussian", "triangular")
 #: 201 x 201 = 40,401 candidates, each voted on by every behaviour every step
@@ -41,16 +40,9 @@ class VoteArbiter:
 
     def __init__(self, resolution: int = 11, max_speed: float | None = None,
                  width: float | None = None, kernel: str = "gaussian") -> None:
-        if (isinstance(resolution, bool) or not isinstance(resolution, int)
-                or not 2 <= resolution <= MAX_RESOLUTION):
-            raise ValueError(f"resolution must be an integer in 2..{MAX_RESOLUTION} (a "
-                             f"resolution^2 grid of candidates), got {resolution!r}")
-        if max_speed is not None and not (is_number(max_speed) and max_speed >= 1.0):
-            raise ValueError(f"max_speed must be a finite number >= 1 (mm/s), got {max_speed!r}")
-        if width is not None and not (is_number(width) and 1e-3 <= width <= 1e6):
-            raise ValueError(f"width must be a number in 0.001..1e6 (mm/s), got {width!r}")
-        if kernel not in KERNELS:
-            raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+        for name, value in (("resolution", resolution), ("max_speed", max_speed),
+                            ("width", width), ("kernel", kernel)):
+            check_field(VoteParams, name, value)  # the bounds are VoteParams'
         self.resolution, self.kernel = resolution, kernel
         self._width = width
         self._rng = np.random.default_rng(0)

@@ -70,13 +70,14 @@ class KheperaBatch:
         self.n = int(n)
         self.dt = params.positive("dt", dt)
         self.noise = params.Noise.from_value(noise)
-        self.max_speed = params.bounded("max_speed", max_speed, 0.0, 10_000.0, "mm/s")
-        self.wheel_base = params.bounded("wheel_base", wheel_base, 1.0, 1_000.0, "mm")
-        self.ir_model = params.ir_model(ir_model)
+        # bounds and choices: KheperaParams' (the [backend] table's schema)
+        self.max_speed = float(params.option("max_speed", max_speed))
+        self.wheel_base = float(params.option("wheel_base", wheel_base))
+        self.ir_model = params.option("ir_model", ir_model)
         if substeps is None:  # keep each physics substep's travel under MAX_SUBSTEP_TRAVEL
             travel = self.max_speed * (1.0 + self.noise.wheels) * self.dt
-            substeps = min(max(1, math.ceil(travel / MAX_SUBSTEP_TRAVEL)), 100)
-        self.substeps = params.substeps(substeps)
+            substeps = min(max(1, math.ceil(travel / MAX_SUBSTEP_TRAVEL)), params.MAX_SUBSTEPS)
+        self.substeps = params.option("substeps", substeps)
         params.check_travel(self.max_speed * (1.0 + self.noise.wheels), self.dt, self.substeps)
         self.seed = seed
         self.world = WorldArrays.from_arena(arena)

@@ -1,6 +1,7 @@
 """The parameters of backend kind ``khepera``: their schema (:class:`KheperaParams`, which
-a scenario's ``[backend]`` table is checked against) and the checks the simulator makes
-when it is built directly in Python (plain ValueError messages naming the parameter)."""
+a scenario's ``[backend]`` table is checked against), and the checks the simulator makes
+when it is built directly in Python, which read the bounds from that schema
+(:func:`cambrain.core.validation.check_field`), so each is written once."""
 
 from __future__ import annotations
 
@@ -12,11 +13,38 @@ import attrs
 from pydantic import Field
 
 from cambrain.core import Params
-from cambrain.core.validation import Integer, Number, one_of
+from cambrain.core.validation import Integer, Number, check_field, one_of
 
 from .robot import MAX_SPEED, WHEEL_BASE
 
 IR_MODELS = ("khepera", "enki")
+MAX_SUBSTEPS = 100
+
+
+# -- the scenario's [backend] table of kind 'khepera' (docs/khepera.md) -------------------
+
+Amplitude = Number(0.0, 1.0, description="relative: v becomes v * U[1 - n, 1 + n)")
+
+
+class NoiseParams(Params):
+    """``noise = { ... }``: the amplitudes of :class:`Noise`."""
+
+    ir: Amplitude = 0.10
+    light: Amplitude = 0.05
+    wheels: Amplitude = 0.0
+    translation: Amplitude = 0.0
+    rotation: Amplitude = 0.0
+
+
+class KheperaParams(Params):
+    """Backend kind ``khepera`` (its ``arena``, ``robot`` and ``dt`` come from the core)."""
+
+    noise: NoiseParams = Field(default_factory=NoiseParams)
+    max_speed: Number(le=10_000.0, gt=0.0, description="mm/s per wheel") = MAX_SPEED
+    wheel_base: Number(le=1_000.0, gt=1.0, description="mm") = WHEEL_BASE
+    ir_model: one_of(*IR_MODELS) = "khepera"
+    substeps: Integer(1, MAX_SUBSTEPS, description="physics substeps per control step; default: "
+                      "enough for 5 mm of travel each") | None = None
 
 
 @attrs.frozen
@@ -29,11 +57,12 @@ class Noise:
     their own, so turning them on leaves the sensor noise of a seed unchanged.
     """
 
-    ir: float = 0.10
-    light: float = 0.05
-    wheels: float = 0.0
-    translation: float = 0.0
-    rotation: float = 0.0
+    # defaults and bounds are NoiseParams' (checked by from_value)
+    ir: float = NoiseParams.model_fields["ir"].default
+    light: float = NoiseParams.model_fields["light"].default
+    wheels: float = NoiseParams.model_fields["wheels"].default
+    translation: float = NoiseParams.model_fields["translation"].default
+    rotation: float = NoiseParams.model_fields["rotation"].default
 
     @property
     def max_wheel_gain(self) -> float:
@@ -59,12 +88,7 @@ class Noise:
 
 
 def _amplitude(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"noise.{key} must be a number in [0, 1], got {value!r}")
-    value = float(value)
-    if not 0.0 <= value <= 1.0:  # also rejects NaN
-        raise ValueError(f"noise.{key} must be in [0, 1], got {value}")
-    return value
+    return float(check_field(NoiseParams, key, value, key=f"noise.{key}"))
 
 
 def positive(name: str, value: Any) -> float:
@@ -77,12 +101,11 @@ def positive(name: str, value: Any) -> float:
     return value
 
 
-def bounded(name: str, value: Any, low: float, high: float, unit: str) -> float:
-    """A finite number in (low, high]: lengths and speeds the physics stays sound with."""
-    value = positive(name, value)
-    if not low < value <= high:
-        raise ValueError(f"{name} must be in ({low:g}, {high:g}] {unit}, got {value:g}")
-    return value
+def option(name: str, value: Any) -> Any:
+    """A ``[backend]`` parameter of the simulator made in Python (``max_speed``,
+    ``wheel_base``, ``ir_model``, ``substeps``), checked against :class:`KheperaParams`, which
+    holds its bounds: a ParameterError (a ValueError) naming it otherwise."""
+    return check_field(KheperaParams, name, value)
 
 
 #: the most a robot may travel in one physics substep (mm): well under its radius, so that
@@ -96,42 +119,6 @@ def check_travel(max_speed: float, dt: float, n_substeps: int) -> None:
         raise ValueError(f"max_speed {max_speed:g} mm/s x dt {dt:g} s in {n_substeps} substeps "
                          f"moves {travel:.1f} mm per substep; at most {MAX_TRAVEL_PER_SUBSTEP:g} "
                          f"mm keeps the robot from passing through walls (lower max_speed or "
-                         f"scenario.dt, or raise substeps, at most 100)")
+                         f"scenario.dt, or raise substeps, at most {MAX_SUBSTEPS})")
 
 
-def substeps(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 100:
-        raise ValueError(f"substeps must be an integer in 1..100, got {value!r}")
-    return value
-
-
-def ir_model(value: Any) -> str:
-    if value not in IR_MODELS:
-        raise ValueError(f"ir_model must be one of {', '.join(IR_MODELS)}, got {value!r}")
-    return value
-
-
-# -- the scenario's [backend] table of kind 'khepera' (docs/khepera.md) -------------------
-
-Amplitude = Number(0.0, 1.0, description="relative: v becomes v * U[1 - n, 1 + n)")
-
-
-class NoiseParams(Params):
-    """``noise = { ... }``: the amplitudes of :class:`Noise`."""
-
-    ir: Amplitude = 0.10
-    light: Amplitude = 0.05
-    wheels: Amplitude = 0.0
-    translation: Amplitude = 0.0
-    rotation: Amplitude = 0.0
-
-
-class KheperaParams(Params):
-    """Backend kind ``khepera`` (its ``arena``, ``robot`` and ``dt`` come from the core)."""
-
-    noise: NoiseParams = Field(default_factory=NoiseParams)
-    max_speed: Number(le=10_000.0, gt=0.0, description="mm/s per wheel") = MAX_SPEED
-    wheel_base: Number(le=1_000.0, gt=1.0, description="mm") = WHEEL_BASE
-    ir_model: one_of(*IR_MODELS) = "khepera"
-    substeps: Integer(1, 100, description="physics substeps per control step; default: "
-                      "enough for 5 mm of travel each") | None = None

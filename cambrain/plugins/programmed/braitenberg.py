@@ -12,9 +12,9 @@ import numpy as np
 from cambrain.core import BuildContext, MotorCommand, ParameterError, Params, Percept, Reading
 from cambrain.core.converters import number, optional_number
 from cambrain.core.limits import MAX_PARAMETER
-from cambrain.core.validation import Number
+from cambrain.core.validation import Number, schema_validator
 
-from .simple import Speed, _speed
+from .simple import Speed
 
 
 class AvoidObstacleParams(Params):
@@ -64,8 +64,10 @@ class AvoidObstacle:
     an obstacle dead ahead turns the robot right so it never stalls in symmetry. Reads
     ``ir`` (any ring with poses), scaled by its declared range."""
 
-    speed: float = attrs.field(default=60.0, converter=number, validator=_speed)
-    turn_gain: float = attrs.field(default=1.2, converter=number)  # ``gain`` is MASM's key
+    speed: float = attrs.field(default=60.0, converter=number,
+                               validator=schema_validator(AvoidObstacleParams))
+    turn_gain: float = attrs.field(default=1.2, converter=number,  # ``gain`` is MASM's key
+                                   validator=schema_validator(AvoidObstacleParams))
     _ir: Reading | None = attrs.field(default=None, init=False, repr=False)
     _weights: np.ndarray = attrs.field(default=None, init=False, repr=False)
     _front: np.ndarray = attrs.field(default=None, init=False, repr=False)
@@ -99,9 +101,10 @@ class FollowLight:
     Reads ``light`` (any ring with poses): a reading at ``dark`` (default: the dark end of its
     declared range) is no light, one at the bright end full light."""
 
-    speed: float = attrs.field(default=60.0, converter=number, validator=_speed)
-    dark: float | None = attrs.field(
-        default=None, converter=optional_number)
+    speed: float = attrs.field(default=60.0, converter=number,
+                               validator=schema_validator(FollowLightParams))
+    dark: float | None = attrs.field(default=None, converter=optional_number,
+                                     validator=schema_validator(FollowLightParams))
     _light: Reading | None = attrs.field(default=None, init=False, repr=False)
     _sides: tuple = attrs.field(default=None, init=False, repr=False)
 

@@ -7,17 +7,10 @@ import numpy as np
 
 from cambrain.core import BuildContext, MotorCommand, ParameterError, Params, Percept
 from cambrain.core.converters import number
-from cambrain.core.validation import Number
+from cambrain.core.validation import Number, schema_validator
 
 #: mm/s: any speed a programmed module is given (the backend's max_speed bounds it further)
 Speed = Number(-1000.0, 1000.0, description="mm/s, within the backend's max_speed")
-
-
-def _speed(instance, attribute, value):
-    if not -1000.0 <= value <= 1000.0:
-        raise ValueError(f"{attribute.name} must be a speed in mm/s within +-1000, got {value}")
-
-
 
 class RechargeParams(Params):
     until: Number(le=1.0, gt=0.0, description="battery fraction to charge to") = 1.0
@@ -39,15 +32,17 @@ class Recharge:
     would stop-start in the area on every step's 1-unit cost.
     """
 
-    until: float = attrs.field(default=1.0, converter=number)
-    resume: float = attrs.field(default=0.9, converter=number)
-    leave_speed: float = attrs.field(default=40.0, converter=number, validator=_speed)
+    # each field's bounds are its schema's (RechargeParams), checked by schema_validator
+    until: float = attrs.field(default=1.0, converter=number,
+                               validator=schema_validator(RechargeParams))
+    resume: float = attrs.field(default=0.9, converter=number,
+                                validator=schema_validator(RechargeParams))
+    leave_speed: float = attrs.field(default=40.0, converter=number,
+                                     validator=schema_validator(RechargeParams))
     _charging: bool = attrs.field(default=True, init=False)
 
     def __attrs_post_init__(self) -> None:
-        if not 0.0 < self.until <= 1.0:
-            raise ParameterError(f"until must be in (0, 1], got {self.until}", key="until")
-        if not 0.0 <= self.resume <= self.until:
+        if not self.resume <= self.until:  # the relation of two keys: not a schema's bound
             raise ParameterError(f"resume must be in [0, until = {self.until}], got "
                                  f"{self.resume}", key="resume")
 
@@ -72,7 +67,8 @@ class Recharge:
 class GoStraight:
     """Both wheels at the same speed."""
 
-    speed: float = attrs.field(default=60.0, converter=number, validator=_speed)
+    speed: float = attrs.field(default=60.0, converter=number,
+                               validator=schema_validator(GoStraightParams))
 
     def bind(self, context: BuildContext) -> None:
         context.check_speeds(self, "speed")

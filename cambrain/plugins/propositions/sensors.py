@@ -7,7 +7,7 @@ import attrs
 from cambrain.core import BuildContext, ParameterError, Params, Percept
 from cambrain.core.converters import number
 from cambrain.core.limits import MAX_PARAMETER
-from cambrain.core.validation import Integer, Number, Text, one_of
+from cambrain.core.validation import Integer, Number, Text, one_of, schema_validator
 
 REDUCERS = ("max", "min", "mean")  # numpy array methods
 
@@ -26,6 +26,34 @@ def _bound(value):
     if isinstance(value, bool) or not isinstance(value, int | float) or value != value:
         raise ValueError(f"a bound must be a number, got {value!r}")
     return float(value)
+
+
+# -- the parameter schemas of these kinds (docs/scenarios.md) ------------------------------
+
+Bound = Number(-MAX_PARAMETER, MAX_PARAMETER, description="within the reading's range")
+Fraction = Number(0.0, 1.0, description="of the battery's capacity")
+
+
+class InRegionParams(Params):
+    region: Text
+
+
+class ThresholdParams(Params):
+    reading: Text
+    reduce: one_of(*REDUCERS) = "max"
+    above: Bound | None = None
+    below: Bound | None = None
+    index: list[Integer(0)] | None = None
+
+
+class FactParams(Params):
+    fact: Text
+    value: Number(-MAX_PARAMETER, MAX_PARAMETER)
+
+
+class BatteryBelowParams(Params):
+    fraction: Fraction
+
 
 
 @attrs.frozen
@@ -61,8 +89,10 @@ class Threshold:
 
     reading: str = attrs.field(validator=_identifier)
     reduce: str = attrs.field(default="max", validator=_one_of(tuple(REDUCERS)))
-    above: float | None = attrs.field(default=None, converter=_bound)
-    below: float | None = attrs.field(default=None, converter=_bound)
+    above: float | None = attrs.field(default=None, converter=_bound,
+                                      validator=schema_validator(ThresholdParams))
+    below: float | None = attrs.field(default=None, converter=_bound,
+                                      validator=schema_validator(ThresholdParams))
     index: list[int] | None = None
 
     def __attrs_post_init__(self) -> None:
@@ -104,7 +134,8 @@ class FactCompare:
     """A named backend fact (``percept.info``) compared with a value."""
 
     fact: str = attrs.field(validator=attrs.validators.instance_of(str))
-    value_: float = attrs.field(alias="value", converter=number)
+    value_: float = attrs.field(alias="value", converter=number,
+                                validator=schema_validator(FactParams))
     below: bool = True
 
     def bind(self, context: BuildContext) -> None:
@@ -142,41 +173,11 @@ class FactAbove(FactCompare):
 class BatteryBelow:
     """True while the battery is below a fraction of its capacity."""
 
-    fraction: float = attrs.field(converter=number)
-
-    def __attrs_post_init__(self) -> None:
-        if not 0.0 <= self.fraction <= 1.0:
-            raise ValueError(f"fraction must be in [0, 1], got {self.fraction}")
+    fraction: float = attrs.field(converter=number,
+                                  validator=schema_validator(BatteryBelowParams))
 
     def value(self, percept: Percept) -> float:
         return 1.0 if percept.battery_fraction < self.fraction else 0.0
-
-
-# -- the parameter schemas of these kinds (docs/scenarios.md) ------------------------------
-
-Bound = Number(-MAX_PARAMETER, MAX_PARAMETER, description="within the reading's range")
-Fraction = Number(0.0, 1.0, description="of the battery's capacity")
-
-
-class InRegionParams(Params):
-    region: Text
-
-
-class ThresholdParams(Params):
-    reading: Text
-    reduce: one_of(*REDUCERS) = "max"
-    above: Bound | None = None
-    below: Bound | None = None
-    index: list[Integer(0)] | None = None
-
-
-class FactParams(Params):
-    fact: Text
-    value: Number(-MAX_PARAMETER, MAX_PARAMETER)
-
-
-class BatteryBelowParams(Params):
-    fraction: Fraction
 
 
 __all__ = ["BatteryBelow", "BatteryBelowParams", "FactAbove", "FactBelow", "FactParams",
