@@ -6,6 +6,7 @@ Use it for evolution fitness and seed sweeps::
     # substeps=None (default): enough physics substeps that a robot moves <= 1 mm each
     obs = batch.reset(starts)          # starts [N, 3]: x, y (mm), heading (rad)
     obs = batch.step(commands)         # commands [N, 2]: left, right wheel speeds (mm/s)
+    obs = batch.reset(starts, seeds, mask=done)  # only the robots where done [N] is True
 
 Every observation is a :class:`BatchObservation` of fresh numpy arrays:
 ``ir`` [N, 8] int 0..1023, ``light`` [N, 8] int 50..500, ``pose`` [N, 3] (x, y, heading
