@@ -30,6 +30,7 @@ from cambrain.core import Arena, Circle, Lamp, Percept, Registry, RunResult, Sce
 from cambrain.core import limits as core_limits
 from cambrain.core.arena import RobotSpec
 from cambrain.core.factories import accepted_parameters
+from cambrain.core.gym_table import gym_table
 from cambrain.core.registry import BUILTIN_PLUGINS
 from cambrain.core.scenario import (
     RESERVED_BEHAVIOR_KEYS,
@@ -275,6 +276,10 @@ DEFAULT_OF = {
     "robot.battery.region": lambda s: s.robot.battery.region,
     "goals.<name>.protected": lambda s: next(iter(s.goals.values())).protected,
     "behaviors.<name>.gain": lambda s: next(iter(s.behaviors.values())).gain,
+    "gym.action_units": lambda s: gym_table(s.raw).action_units,
+    "gym.reward.alive": lambda s: gym_table(s.raw).reward.alive,
+    "gym.reward.battery": lambda s: gym_table(s.raw).reward.battery,
+    "gym.reward.terminal": lambda s: gym_table(s.raw).reward.terminal,
 }
 
 
