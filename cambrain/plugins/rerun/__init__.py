@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 from cambrain.core import CambrainError
 
+from .options import RerunOptions  # the logger's declared options: no SDK import
+
 if TYPE_CHECKING:
     from .blueprint import run_blueprint
     from .logger import DEFAULT_SINK, RecordingFile, RerunLogger, sink_kind
@@ -75,5 +77,5 @@ def check_reachable(url: str, timeout: float = CONNECT_SECONDS) -> None:
                             "spawn") from None
 
 
-__all__ = ["DEFAULT_SINK", "RecordingFile", "RerunLogger", "logger_for_cli", "run_blueprint",
-           "sink_kind"]
+__all__ = ["DEFAULT_SINK", "RecordingFile", "RerunLogger", "RerunOptions", "logger_for_cli",
+           "run_blueprint", "sink_kind"]
