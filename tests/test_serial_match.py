@@ -88,10 +88,11 @@ def test_serial_run_matches_the_simulator_step_for_step(direct, tmp_path):
 
 def test_odometry_alone_stays_in_step_until_contacts_make_it_drift(direct, tmp_path):
     """Measured on simple.toml seed 1: commands, readings and selections agree for the
-    first 1,597 steps with the pose from the encoders alone (492 before the modules ran
-    mirrored, 659 before the simulator's motion noise was turned on); the pose error stays
-    under 3 mm over the first 500 steps (0.8 mm from the simulator's acceleration from
-    rest), grows at contacts (5.9 mm at most), then the drift changes a decision."""
+    first 402 steps with the pose from the encoders alone (the round-3 modules of
+    docs/codi.md; 1,597 with round 2's, 492 before the modules ran mirrored, 659 before the
+    simulator's motion noise was turned on); the pose error stays under 3 mm (1.7 mm at
+    most, from the simulator's acceleration from rest and contacts), then the drift
+    changes a decision."""
     emu = start_emulator(SIMPLE)
     try:
         rec, result = serial_run(emu.port, STEPS, pose="odometry")
@@ -99,10 +100,10 @@ def test_odometry_alone_stays_in_step_until_contacts_make_it_drift(direct, tmp_p
         emu.stop()
     assert result.error is None
     first = first_difference(direct, rec, slice(0, 4))
-    assert first is not None and 450 <= first < STEPS
+    assert first is not None and 300 <= first < STEPS
     errors = [((a[7][0] - b[7][0]) ** 2 + (a[7][1] - b[7][1]) ** 2) ** 0.5
               for a, b in zip(direct.rows[:first], rec.rows[:first], strict=True)]
-    assert max(errors[:500]) < 3.0 and max(errors) < 10.0
+    assert max(errors[:300]) < 3.0 and max(errors) < 10.0
 
 
 def test_the_unrounded_simulator_differs_from_the_first_step():
