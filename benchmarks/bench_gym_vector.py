@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.harness import interleave, machine, num, ratio, ratios, span, table
+from benchmarks.harness import interleave, machine, num, ratio, ratios, span, stepping, table
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "arenas" / "simple.toml"
@@ -29,16 +29,7 @@ def vector_work(n: int, batched: bool):
     env.reset(seed=0)
     rng = np.random.default_rng(1)
     actions = rng.uniform(-0.2, 1.0, (64, n, 2)).astype(np.float32)
-    state = {"k": 0}
-
-    def work() -> float:
-        a = actions[state["k"] % 64]
-        state["k"] += 1
-        for _ in range(10):
-            env.step(a)
-        return 10.0 * n
-
-    return work
+    return stepping(env.step, actions, 10, 10.0 * n)
 
 
 def report(quick: bool = False) -> str:

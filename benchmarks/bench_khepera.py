@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.harness import interleave, machine, num, ratio, ratios, span, table
+from benchmarks.harness import interleave, machine, num, ratio, ratios, span, stepping, table
 from benchmarks.peers import PlainPymunkRobot
 from cambrain.core import MotorCommand, load_scenario
 from cambrain.plugins.khepera import KheperaBackend, KheperaBatch, random_free_poses
@@ -52,16 +52,7 @@ def batch_work(n: int, numpy_sensing: bool = False, arena=None, seed: int = 0):
     rng = np.random.default_rng(1)
     batch.reset(random_free_poses(arena, n, np.random.default_rng(seed)))
     commands = rng.uniform(-80, 80, (64, n, 2))
-    state = {"k": 0}
-
-    def work() -> float:
-        cmd = commands[state["k"] % 64]
-        state["k"] += 1
-        for _ in range(10):
-            batch.step(cmd)
-        return 10.0 * n
-
-    return work
+    return stepping(batch.step, commands, 10, 10.0 * n)
 
 
 def backend_work():
@@ -71,16 +62,7 @@ def backend_work():
     backend.reset(0)
     rng = np.random.default_rng(1)
     commands = [MotorCommand(*rng.uniform(-80, 80, 2)) for _ in range(64)]
-    state = {"k": 0}
-
-    def work() -> float:
-        cmd = commands[state["k"] % 64]
-        state["k"] += 1
-        for _ in range(10):
-            backend.step(cmd)
-        return 10.0
-
-    return work
+    return stepping(backend.step, commands, 10, 10.0)
 
 
 def plain_work():

@@ -9,14 +9,31 @@ wall second (what the machine gave), as medians with their range over the rounds
 
 from __future__ import annotations
 
+import itertools
 import os
 import platform
 import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 Work = Callable[[], float]  # does one chunk of work, returns the units done
+
+
+def stepping(step: Callable[[Any], object], inputs: Sequence[Any], repeat: int,
+             units: float) -> Work:
+    """Work that calls ``step`` ``repeat`` times with the next of ``inputs`` (taken in turn,
+    so that what is stepped changes as in a run) and reports ``units`` done."""
+    turn = itertools.cycle(inputs)
+
+    def work() -> float:
+        x = next(turn)
+        for _ in range(repeat):
+            step(x)
+        return units
+
+    return work
 
 
 @dataclass

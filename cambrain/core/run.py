@@ -89,11 +89,16 @@ class _Hooks:
                    for hooks in (self.own, self.shared) if hooks is not None)
 
 
+#: a command may exceed the wheel-speed limit by this factor (rounding in a module's speeds)
+SPEED_SLACK = 1.000001
+
+
 def check_command(what: str, step: int, cmd: Any, max_speed: float) -> None:
-    """A command must be a MotorCommand within the robot's wheel-speed range."""
+    """A command must be a MotorCommand within the robot's wheel-speed range (the callers
+    on the per-step path test a good command inline and call this only to say why not)."""
     if not isinstance(cmd, MotorCommand):
         raise StepFailure(what, step, f"returned {type(cmd).__name__}, not a MotorCommand")
-    if max(abs(cmd.left), abs(cmd.right)) > max_speed * 1.000001:
+    if max(abs(cmd.left), abs(cmd.right)) > max_speed * SPEED_SLACK:
         raise StepFailure(what, step, f"command ({cmd.left}, {cmd.right}) mm/s is beyond the "
                                       f"robot's +-{max_speed} mm/s")
 
@@ -116,7 +121,7 @@ class GuardedModule:
         except Exception as exc:
             raise StepFailure(f"behaviour '{self.name}'", self.step,
                               f"{type(exc).__name__}: {exc}") from exc
-        limit = self.max_speed * 1.000001
+        limit = self.max_speed * SPEED_SLACK
         if type(cmd) is not MotorCommand or not (abs(cmd.left) <= limit
                                                  and abs(cmd.right) <= limit):
             check_command(f"behaviour '{self.name}'", self.step, cmd, self.max_speed)
@@ -246,7 +251,7 @@ class Run:
         situation_of, decide, step_backend = self.situation, self.arbiter.decide, \
             self.backend.step
         behaviors, selections, max_speed = self.behaviors, result.selections, self.max_speed
-        arbiter_name, limit = f"arbiter '{sc.arbiter.kind}'", max_speed * 1.000001
+        arbiter_name, limit = f"arbiter '{sc.arbiter.kind}'", max_speed * SPEED_SLACK
         watched = hooks.wanted("cambrain_step")
         for step in range(self.max_steps):
             if self._stop is not None:

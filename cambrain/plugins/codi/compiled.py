@@ -73,8 +73,8 @@ class CompiledNetwork(GatherNetwork):
         spikes = np.empty((n, len(self._in_flat)), bool)
         out = np.empty((n, self.n_outputs), bool)
         kernels.coded_steps(stimulus, perm, rate, phase, spikes, self._code.reshape(-1),
-                    self._acc.reshape(-1), self._wiring, self._wo, self._codes, out,
-                    self.threshold, ACC_FLOOR, counts)
+                            self._acc.reshape(-1), self._wiring, self._wo, self._codes, out,
+                            self.threshold, ACC_FLOOR, counts)
         return True
 
     def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:

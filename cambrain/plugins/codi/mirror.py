@@ -11,9 +11,12 @@ from those on its right as well.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .controller import Controller
 
 #: how close (mm, degrees) a sensor's reflected pose must be to another sensor's
 _POSE_TOLERANCE = 1e-6
@@ -72,8 +75,8 @@ class Mirror:
         """[N, 2] wheel speeds, swapped back in the rows that are ``flipped``."""
         return np.where(flipped[:, None], speeds[:, ::-1], speeds)
 
-    def act(self, controller: Any, values: np.ndarray) -> np.ndarray:
-        """[N, 2] wheel speeds of ``controller`` (a :class:`.controller.Controller` of N
-        modules) run mirrored on raw readings ``values`` [N, n]."""
+    def act(self, controller: Controller, values: np.ndarray) -> np.ndarray:
+        """[N, 2] wheel speeds of ``controller`` (N modules) run mirrored on raw readings
+        ``values`` [N, n]."""
         flipped = self.flipped(controller.reading.stimulus(values))
         return self.wheels(controller.act(self.readings(values, flipped)), flipped)

@@ -33,7 +33,6 @@ from cambrain.core.arena import Arena
 
 from . import params
 from .noise import NoiseStream
-from .partial_reset import place
 from .physics import DriveWorld
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE
 from .sensing import Sensing
@@ -118,7 +117,7 @@ class KheperaBatch:
         if self._noise is None:
             raise RuntimeError("reset all robots (no mask) before resetting some of them")
         idx = np.flatnonzero(which)
-        poses = place(self.physics, idx, starts)[idx]
+        poses = self.physics.reset_some(idx, starts)[idx]
         noise = self._noise.restart(idx.tolist(), [seeds[i] for i in idx])
         zeros = np.zeros((len(idx), 2))
         return BatchObservation(*self._observe(poses, np.zeros(len(idx), bool), zeros,

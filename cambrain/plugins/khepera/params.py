@@ -43,8 +43,8 @@ class KheperaParams(Params):
     max_speed: Number(le=10_000.0, gt=0.0, description="mm/s per wheel") = MAX_SPEED
     wheel_base: Number(le=1_000.0, gt=1.0, description="mm") = WHEEL_BASE
     ir_model: one_of(*IR_MODELS) = "khepera"
-    substeps: Integer(1, MAX_SUBSTEPS, description="physics substeps per control step; default: "
-                      "enough for 5 mm of travel each") | None = None
+    substeps: Integer(1, MAX_SUBSTEPS, description="physics substeps per control step; "
+                      "default: enough that each moves the robot at most 1 mm") | None = None
 
 
 @attrs.frozen

@@ -66,13 +66,22 @@ class _OneRobot:
         self._spin(self._control, w)
 
 
+def _drive_joints(control: pymunk.Body, body: pymunk.Body) -> tuple[pymunk.Constraint, ...]:
+    """The joints by which a robot's kinematic control body drives it (pivot, then gear)."""
+    pivot = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
+    pivot.max_bias, pivot.max_force = 0.0, DRIVE_MAX_FORCE
+    gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+    gear.max_bias, gear.max_force = 0.0, TURN_MAX_TORQUE
+    return pivot, gear
+
+
 def _substepper(space: pymunk.Space, substeps: int, h: float) -> Callable[[], None]:
     """``substeps`` chipmunk steps of ``h`` in one call, without pymunk's Python bookkeeping
     around chipmunk's ``cpSpaceStep`` (locking, deferred adds/removes, post-step callbacks,
     mass checks: about 0.4 us of the 1.3 us a substep costs). Safe here because nothing is
-    added to or removed from the space after it is built, and the contact callbacks only
-    update counters. Falls back to ``space.step`` if a pymunk version lacks these
-    internals."""
+    added to or removed from the space during a step (:meth:`DriveWorld.reset_some` does
+    it between steps), and the contact callbacks only update counters. Falls back to
+    ``space.step`` if a pymunk version lacks these internals."""
     try:
         from pymunk._chipmunk import lib
         handle, cp_step = space._space, lib.cpSpaceStep
@@ -109,6 +118,7 @@ class DriveWorld:
         self._add_arena(space)
         self.robots: list[pymunk.Body] = []
         self.controls: list[pymunk.Body] = []
+        self._joints: list[tuple[pymunk.Constraint, ...]] = []  # each robot's drive, in use
         moment = pymunk.moment_for_circle(ROBOT_MASS, 0.0, ROBOT_RADIUS)
         robot_filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY,
                                           mask=pymunk.ShapeFilter.ALL_MASKS() ^ ROBOT_CATEGORY)
@@ -123,13 +133,11 @@ class DriveWorld:
             shape.elasticity = 0.0
             shape.collision_type = ROBOT_COLLISION_TYPE
             shape.robot_index = i
-            pivot = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
-            pivot.max_bias, pivot.max_force = 0.0, DRIVE_MAX_FORCE
-            gear = pymunk.GearJoint(control, body, 0.0, 1.0)
-            gear.max_bias, gear.max_force = 0.0, TURN_MAX_TORQUE
-            space.add(control, body, shape, pivot, gear)
+            joints = _drive_joints(control, body)
+            space.add(control, body, shape, *joints)
             self.robots.append(body)
             self.controls.append(control)
+            self._joints.append(joints)
         self.touching = np.zeros(self.n, np.int64)
         self.began = np.zeros(self.n, bool)
         space.on_collision(ROBOT_COLLISION_TYPE, None,
@@ -148,6 +156,44 @@ class DriveWorld:
         self._ctrl = self._write[0:2 * self.n:2]
         self._robot_vel = self._write[1:2 * self.n:2]
         self._read()
+        return self.poses
+
+    def reset_some(self, robots: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        """Put ``robots`` (indices) back at ``starts[i]`` (x, y, heading), at rest, in the
+        state a freshly built space gives them, while the others go on; returns all poses.
+
+        A vector environment resets a robot whose episode ended while the others go on,
+        so the space cannot be rebuilt (that would drop the others' contacts). The robot's
+        shape is taken out of the space and put back, which drops its contacts (chipmunk
+        calls their separate callbacks, so the touch counts fall) and their cached
+        impulses, which would otherwise warm-start a new contact with the same wall; its
+        drive joints are replaced by new ones, whose accumulated impulses (chipmunk
+        warm-starts joints too) are 0 as a new robot's are (in the tests the solver ends
+        at the same velocities either way, as the drive is far from its force limits; a
+        saturated drive would not); its body and control body are placed at the start with
+        no velocity, the control body at angle 0 as a new one is, and the body's bias
+        velocity (the push out of a wall that chipmunk's solver leaves for the next
+        position update, not exposed by pymunk) is spent by a position update of 0 s,
+        which leaves the pose as it is and zeroes the bias. Robots never touch each other,
+        so nothing else in the space refers to it. Bodies stay, so their native order (the
+        batched reads' and writes') does not change. ``tests/test_batched_khepera.py``
+        checks a reset robot against a fresh single one, bit for bit, after it left a wall
+        contact behind (without the bias step it is off by microns)."""
+        space = self.space
+        for i in robots.tolist():
+            body, control = self.robots[i], self.controls[i]
+            shapes = list(body.shapes)
+            space.remove(*shapes, *self._joints[i])
+            x, y, heading = starts[i].tolist()
+            for b, angle in ((body, heading), (control, 0.0)):
+                b.position, b.angle = (x, y), angle
+                b.velocity, b.angular_velocity = (0.0, 0.0), 0.0
+            body.force, body.torque = (0.0, 0.0), 0.0
+            pymunk.Body.update_position(body, 0.0)  # p + (v + v_bias) * 0 = p; v_bias = 0
+            self._joints[i] = _drive_joints(control, body)
+            space.add(*shapes, *self._joints[i])
+            self.touching[i] = 0
+        self._read()  # poses, and the robots' velocities written back at the next step
         return self.poses
 
     def _add_arena(self, space: pymunk.Space) -> None:
@@ -169,8 +215,7 @@ class DriveWorld:
         pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
         ids = list(memoryview(buf.int_buf()).cast("P"))
         expected = []
-        for body in self.robots:
-            control = next(iter(body.constraints)).a
+        for body, control in zip(self.robots, self.controls, strict=True):
             expected += [control.id, body.id]
         statics = {b.id for b in (self.space.static_body,)}
         if ids[:len(expected)] != expected or not statics.issuperset(ids[len(expected):]):
