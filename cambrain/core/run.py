@@ -250,7 +250,8 @@ class Run:
         # looked up once: this loop is the per-step overhead of every run
         situation_of, decide, step_backend = self.situation, self.arbiter.decide, \
             self.backend.step
-        behaviors, selections, max_speed = self.behaviors, result.selections, self.max_speed
+        behaviors, selections, max_speed = tuple(self.behaviors), result.selections, \
+            self.max_speed
         arbiter_name, limit = f"arbiter '{sc.arbiter.kind}'", max_speed * SPEED_SLACK
         watched = hooks.wanted("cambrain_step")
         for step in range(self.max_steps):

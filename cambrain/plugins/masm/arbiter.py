@@ -37,6 +37,7 @@ class MasmArbiter:
         self.max_cycles = max_cycles
         self.network: MaesNetwork | None = None
         self._names: tuple[str, ...] = ()
+        self._behaviors: Sequence[Behavior] | None = None
         self._rng: np.random.Generator = np.random.default_rng(0)
         self._previous: int | None = None
 
@@ -50,6 +51,7 @@ class MasmArbiter:
             decay=p.decay, retention=p.retention,
             seed=self._rng, names=(*sensor_names, *goal_names))
         self._names = tuple(b.name for b in behaviors)
+        self._behaviors = None
         # trace keys once, not an f-string per module per step
         self._trace_keys = tuple(f"activation/{m}" for m in self.network.activations)
         self._previous = None
@@ -62,19 +64,18 @@ class MasmArbiter:
             self.network.reset(rng)
 
     def decide(self, situation: Situation, behaviors: Sequence[Behavior]) -> Decision:
-        if self.network is None or self._names != tuple(b.name for b in behaviors):
-            self.prepare(behaviors, tuple(situation.propositions), tuple(situation.goals))
-        net = self.network
-        inputs = net.encode(situation.propositions, situation.goals, situation.protected)
-        cycle, cycles = net.run(inputs, self.max_cycles)
-
-        trace = dict(zip(self._trace_keys, cycle.activations.array.tolist(), strict=True))
-        trace["threshold"] = cycle.threshold
+        if behaviors is not self._behaviors:  # a tuple seen last step cannot have changed
+            if self.network is None or self._names != tuple(b.name for b in behaviors):
+                self.prepare(behaviors, tuple(situation.propositions), tuple(situation.goals))
+            self._behaviors = behaviors if type(behaviors) is tuple else None
+        chosen, cycles, activations, threshold, executable = self.network.select(
+            situation.propositions, situation.goals, situation.protected, self.max_cycles)
+        trace = dict(zip(self._trace_keys, activations.tolist(), strict=True))
+        trace["threshold"] = threshold
         trace["cycles"] = float(cycles)
-        chosen = cycle.index
         timed_out = chosen < 0
         held = False
-        if timed_out and self._previous is not None and cycle.executable[self._previous]:
+        if timed_out and self._previous is not None and executable[self._previous]:
             chosen, held = self._previous, True
         trace["timed_out"] = float(timed_out)
         trace["held"] = float(held)

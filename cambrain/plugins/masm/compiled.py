@@ -61,6 +61,11 @@ class CompiledTopology:
                                 params.delta / params.gamma, params.pi])
         self._strengths = np.zeros((2, len(topology.names)))
         self._scratch = np.zeros(2 * n + pairs.size)
+        # select()'s buffers, reused every control step (see MaesNetwork.select)
+        self._truth = np.zeros(len(topology.names), bool)
+        self._executable, self._external = np.zeros(n, bool), np.zeros(n)
+        self._state = np.array([0.0, params.theta, params.decay, params.retention, 0.0])
+        self.seen = np.zeros(n)
 
     def encode(self, truth: np.ndarray, goals: np.ndarray | None,
                protected: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -85,6 +90,26 @@ class CompiledTopology:
                                         self.floats, self.fo, self.values, threshold, a,
                                         self._scratch)
         return a, win, best, ties
+
+    def select(self, values: np.ndarray, where: np.ndarray, counts: np.ndarray,
+               use: np.ndarray, prev: np.ndarray, threshold: float,
+               max_cycles: int) -> tuple[int, int, int, float, float]:
+        """One control step by :func:`.kernels.select`, ``prev`` updated in place:
+        (winner, ties, cycles, threshold after, threshold the last cycle selected
+        against); :attr:`seen` holds that cycle's activations, :attr:`executable` the
+        situation's executable modules."""
+        state = self._state
+        state[kernels.THRESHOLD] = threshold
+        win, ties, cycles = kernels.select(
+            values, where, counts, self._truth, self._strengths, use, self.ints, self.io,
+            self.floats, self.fo, self.values, state, prev, self.seen, self._scratch,
+            self._executable, self._external, max_cycles)
+        return win, ties, cycles, float(state[kernels.THRESHOLD]), float(state[kernels.SEEN])
+
+    @property
+    def executable(self) -> np.ndarray:
+        """The modules executable in the situation of the last :meth:`select`."""
+        return self._executable
 
     def winners(self, best: float) -> np.ndarray:
         """The modules tied at ``best`` in the last cycle (for the rng to choose from)."""

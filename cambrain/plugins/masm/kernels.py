@@ -202,3 +202,54 @@ def cycle(prev: np.ndarray, external: np.ndarray, truth: np.ndarray,
     if best < 0.0:
         return -1, -1.0, 0
     return win, best, ties
+
+
+# The slots of ``select``'s state vector (the network's threshold carries over in it).
+THRESHOLD, THETA, DECAY, RETENTION, SEEN = range(5)
+
+
+@kernel
+def select(values: np.ndarray, where: np.ndarray, counts: np.ndarray, truth: np.ndarray,
+           strengths: np.ndarray, use: np.ndarray, ints: np.ndarray, io: np.ndarray,
+           floats: np.ndarray, fo: np.ndarray, params: np.ndarray, state: np.ndarray,
+           prev: np.ndarray, seen: np.ndarray, scratch: np.ndarray, executable: np.ndarray,
+           external: np.ndarray, max_cycles: int) -> tuple:
+    """A control step in one call: the situation from its mapping values (``values`` at
+    vector positions ``where``: ``counts`` [3] state, goal and protected values), encoded,
+    then cycles until a winner or ``max_cycles``, as :meth:`.MaesNetwork.run` does.
+
+    ``prev`` (the network's activations) and ``state`` [THRESHOLD] carry over; ``seen``
+    gets the last cycle's activations (before the winner's reset), ``state[SEEN]`` the
+    threshold it selected against. Returns (winner, ties, cycles): winner -1 if none;
+    with ties > 1 the winner is not applied (the caller's rng chooses among the tied);
+    winner -2 if a goal strength is negative, infinite or NaN (nothing was changed)."""
+    n_state, n_goals = counts[0], counts[1]
+    for i in range(truth.shape[0]):
+        truth[i] = False
+        strengths[0, i] = 0.0
+        strengths[1, i] = 0.0
+    for j in range(n_state):
+        if values[j] >= 0.5:
+            truth[where[j]] = True
+    for j in range(n_state, values.shape[0]):
+        v = values[j]
+        if not (v >= 0.0 and v < np.inf):
+            return -2, 0, 0
+        strengths[0 if j < n_state + n_goals else 1, where[j]] = v
+    encode(truth, strengths, use, ints, io, floats, fo, params, executable, external)
+    n = prev.shape[0]
+    for k in range(1, max_cycles + 1):
+        threshold = state[THRESHOLD]
+        state[SEEN] = threshold
+        win, _best, ties = cycle(prev, external, truth, executable, ints, io, floats, fo,
+                                params, threshold, seen, scratch)
+        for x in range(n):
+            prev[x] = seen[x]
+        if win < 0:
+            state[THRESHOLD] = threshold * state[DECAY]
+            continue
+        if ties == 1:
+            prev[win] *= state[RETENTION]
+            state[THRESHOLD] = state[THETA]
+        return win, ties, k
+    return -1, 0, max_cycles

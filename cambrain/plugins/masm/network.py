@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from itertools import chain
 
 import attrs
 import numpy as np
@@ -116,6 +117,7 @@ class MaesNetwork:
         self._compiled = CompiledTopology(topology, params) if compiled else None
         self._cache: dict[bytes, StateLinks] = {}
         self._key_cache: dict[str, tuple[tuple[object, ...], np.ndarray]] = {}
+        self._select_keys: tuple[tuple[object, ...], ...] | None = None
         self.reset()
 
     @classmethod
@@ -332,6 +334,51 @@ class MaesNetwork:
         self._a = a
         self._threshold = float(self.params.theta)
         return Cycle(self.topology.modules[win], win, seen, threshold, inputs.executable)
+
+    def select(self, state: Mapping[str, object], goals: Mapping[str, float],
+               protected: Mapping[str, float],
+               max_cycles: int) -> tuple[int, int, np.ndarray, float, np.ndarray]:
+        """A control step, as ``run(encode(state, goals, protected), max_cycles)`` does it:
+        (winner index or -1, cycles, the last cycle's activations, the threshold it
+        selected against, the executable modules). The arrays are the network's own
+        buffers, valid until the next call: copy what you keep.
+
+        The compiled network does it in one kernel call (encoding included), about a fifth
+        of the cost of encoding and cycling through :class:`Cycle` objects, which is what
+        a scenario run's arbiter pays every step."""
+        compiled = self._compiled
+        if compiled is None or max_cycles < 1:
+            cycle, cycles = self.run(self.encode(state, goals, protected), max_cycles)
+            return (cycle.index, cycles, cycle.activations.array, cycle.threshold,
+                    cycle.executable)
+        keys = (tuple(state), tuple(goals), tuple(protected))
+        if keys != self._select_keys:
+            where = [self._indices(k, w) for k, w in zip(keys, ("state", "goals", "protected"),
+                                                        strict=True)]
+            self._select_where = np.concatenate(where).astype(np.int64)
+            self._select_counts = np.array([len(k) for k in keys], np.int64)
+            self._select_use = np.array([len(keys[1]) > 0, len(keys[2]) > 0])
+            self._select_keys = keys
+        try:
+            values = np.fromiter(chain(state.values(), goals.values(), protected.values()),
+                                 np.float64, len(self._select_where))
+        except (TypeError, ValueError):  # the slow path names the bad value
+            values = None
+        win = -2
+        if values is not None:
+            win, ties, cycles, self._threshold, threshold = compiled.select(
+                values, self._select_where, self._select_counts, self._select_use, self._a,
+                self._threshold, max_cycles)
+        if win == -2:  # a bad value: encode says which, in its words
+            self.encode(state, goals, protected)
+            raise ValueError(f"bad situation values: {dict(state)}, {dict(goals)}, "
+                             f"{dict(protected)}")
+        if ties > 1:  # the rng chooses among the tied, as cycle_encoded does
+            winners = compiled.winners(compiled.seen[win])
+            win = int(winners[self._rng.integers(winners.size)])
+            self._a[win] *= self.params.retention
+            self._threshold = float(self.params.theta)
+        return win, cycles, compiled.seen, threshold, compiled.executable
 
     def run(self, inputs: Inputs, max_cycles: int) -> tuple[Cycle, int]:
         """Cycle until a module is selected or ``max_cycles`` ran: (last cycle, cycles)."""
