@@ -91,6 +91,15 @@ class Percept:
         self.__attrs_init__(_readings(readings or {}), battery, battery_max,
                             {} if info is None else info, pose, time)
 
+    @classmethod
+    def trusted(cls, readings: Mapping[str, np.ndarray], battery: float, battery_max: float,
+                info: Mapping[str, float], pose: Pose, time: float) -> Percept:
+        """For a backend's step loop: ``readings`` are read-only arrays already, so none is
+        wrapped or checked (about 2 us a step of the one-robot Khepera)."""
+        percept = object.__new__(cls)
+        percept.__attrs_init__(readings, battery, battery_max, info, pose, time)
+        return percept
+
     @property
     def battery_fraction(self) -> float:
         return self.battery / self.battery_max if self.battery_max > 0 else 0.0

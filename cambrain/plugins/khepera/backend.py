@@ -127,9 +127,8 @@ class KheperaBackend:
         for key, (_, shape) in zip(self._region_keys, self._regions, strict=True):
             info[key] = 1.0 if shape.contains(x, y) else 0.0
         ir.flags.writeable = light.flags.writeable = False  # fresh: no read-only view needed
-        return Percept({"ir": ir, "light": light}, battery=self.battery.level,
-                       battery_max=self._battery_max, info=info, pose=Pose(x, y, heading),
-                       time=time)
+        return Percept.trusted({"ir": ir, "light": light}, self.battery.level,
+                               self._battery_max, info, Pose(x, y, heading), time)
 
     def geometry(self) -> dict[str, Any]:
         """Static arena description plus the robot's body and sensor layout."""

@@ -33,6 +33,8 @@ from .sensing import LIGHT_START, blank_counts, ir_counts, light_counts
 
 IR_BACKGROUND_MAX = 6  # Khepera Simulator 2.0: 0..6 at random when nothing is seen
 _PER_STEP = 8 + 8 + 8 + 2  # ir gain, ir background, light gain, wheel gain
+NOISE_FIELDS = ("ir_mult", "ir_background", "light_mult", "wheel_mult", "ir_blank",
+                "light_blank")
 _MOTION_KEY = 0x6D6F7469  # "moti": the motion generator's extra spawn-key word
 
 
@@ -45,27 +47,58 @@ def motion_seed(seed: int | np.random.SeedSequence) -> np.random.SeedSequence:
 
 
 @attrs.frozen(eq=False)
-class NoiseRow:
-    """One step's noise for N robots: multipliers U[1-n, 1+n) and IR background 0..6."""
+class NoiseBlock:
+    """The noise of ``steps`` consecutive steps for N robots, step first: multipliers
+    U[1-n, 1+n) and IR background 0..6 [steps, N, 8]; wheels [steps, N, 2]; for small
+    batches the blank counts [steps, N, 8] (else None)."""
 
-    ir_mult: np.ndarray  # [N, 8]
-    ir_background: np.ndarray  # [N, 8], integers as floats (all 0 when noise.ir == 0)
-    light_mult: np.ndarray  # [N, 8]
-    wheel_mult: np.ndarray  # [N, 2]
-    ir_blank: np.ndarray | None  # [N, 8] int: IR readings when no ray hits (small batches)
-    light_blank: np.ndarray | None  # [N, 8] int: light readings when no lamp is in reach
+    ir_mult: np.ndarray
+    ir_background: np.ndarray  # integers as floats (all 0 when noise.ir == 0)
+    light_mult: np.ndarray
+    wheel_mult: np.ndarray
+    ir_blank: np.ndarray | None  # int: IR readings when no ray hits
+    light_blank: np.ndarray | None  # int: light readings when no lamp is in reach
+
+
+class NoiseRow:
+    """One step's noise for N robots: step ``k`` of a :class:`NoiseBlock`, its fields
+    sliced when read (a stream hands out a row every step, and most steps read only some
+    fields: making six slices for each row cost a one-robot step about 4 us)."""
+
+    __slots__ = ("_block", "_k")
+
+    def __init__(self, block: NoiseBlock, k: int) -> None:
+        self._block, self._k = block, k
+
+    @property
+    def ir_mult(self) -> np.ndarray:  # [N, 8]
+        return self._block.ir_mult[self._k]
+
+    @property
+    def ir_background(self) -> np.ndarray:  # [N, 8]
+        return self._block.ir_background[self._k]
+
+    @property
+    def light_mult(self) -> np.ndarray:  # [N, 8]
+        return self._block.light_mult[self._k]
+
+    @property
+    def wheel_mult(self) -> np.ndarray:  # [N, 2]
+        return self._block.wheel_mult[self._k]
 
     def blank_ir(self) -> np.ndarray:
         """IR counts of robots whose rays all miss (a fresh array)."""
-        if self.ir_blank is None:
+        blank = self._block.ir_blank
+        if blank is None:
             return ir_counts(np.zeros_like(self.ir_mult), self.ir_mult, self.ir_background)
-        return self.ir_blank.copy()
+        return blank[self._k].copy()
 
     def blank_light(self) -> np.ndarray:
         """Light counts of robots out of reach of every lamp (a fresh array)."""
-        if self.light_blank is None:
+        blank = self._block.light_blank
+        if blank is None:
             return light_counts(np.full_like(self.light_mult, LIGHT_START), self.light_mult)
-        return self.light_blank.copy()
+        return blank[self._k].copy()
 
 
 class NoiseStream:
@@ -79,7 +112,7 @@ class NoiseStream:
                             if noise.translation > 0 or noise.rotation > 0 else None)
         self.block = block
         self._k = block
-        self._rows: list[NoiseRow] = []
+        self._block: NoiseBlock | None = None
 
     def _refill(self) -> None:
         self._u = np.empty((len(self.rngs), self.block, _PER_STEP))
@@ -90,15 +123,14 @@ class NoiseStream:
             self._m = np.empty((len(self.motion_rngs), self.block, 2))
             for rng, out in zip(self.motion_rngs, self._m, strict=True):
                 rng.random(out=out)
-        self._rows = self._derive(self._u, self._m)
+        self._block = self._derive(self._u, self._m)
         self._k = 0
 
-    def _derive(self, draws: np.ndarray, motion: np.ndarray | None) -> list[NoiseRow]:
-        """The rows of the uniforms ``draws`` [N, steps, 26] (and ``motion`` [N, steps, 2]
-        when motion noise is on), one per step; each value depends on its own uniforms
-        only, so a robot's rows do not depend on which robots share the block."""
+    def _derive(self, draws: np.ndarray, motion: np.ndarray | None) -> NoiseBlock:
+        """The noise of the uniforms ``draws`` [N, steps, 26] (and ``motion`` [N, steps, 2]
+        when motion noise is on); each value depends on its own uniforms only, so a
+        robot's rows do not depend on which robots share the block."""
         u = draws.transpose(1, 0, 2)  # [steps, N, 26]
-        steps = len(u)
         n = self.noise
 
         def gain(cols: slice, amp: float) -> np.ndarray:
@@ -111,11 +143,10 @@ class NoiseStream:
         wheels = gain(slice(24, 26), n.wheels)
         if motion is not None:
             wheels = wheels * self._motion(motion)
-        ir_blank = light_blank = [None] * steps  # big batches rarely see nothing at all
+        ir_blank = light_blank = None  # big batches rarely see nothing at all
         if draws.shape[0] <= SMALL_BATCH:
             ir_blank, light_blank = blank_counts(ir_mult, bg, light)
-        return [NoiseRow(ir_mult[k], bg[k], light[k], wheels[k], ir_blank[k], light_blank[k])
-                for k in range(steps)]
+        return NoiseBlock(ir_mult, bg, light, wheels, ir_blank, light_blank)
 
     def _motion(self, draws: np.ndarray) -> np.ndarray:
         """Per-wheel factors [steps, N, 2] of the common (translation) and differential
@@ -149,13 +180,16 @@ class NoiseStream:
                 if k < self.block:
                     mrng.random(out=self._m[i, k:])
         if k < self.block:
-            self._rows[k:] = self._derive(self._u[:, k:],
-                                          None if self._m is None else self._m[:, k:])
-        return self._derive(first, first_motion)[0]
+            rest = self._derive(self._u[:, k:], None if self._m is None else self._m[:, k:])
+            for name in NOISE_FIELDS:
+                field = getattr(self._block, name)
+                if field is not None:
+                    field[k:] = getattr(rest, name)
+        return NoiseRow(self._derive(first, first_motion), 0)
 
     def next(self) -> NoiseRow:
         if self._k >= self.block:
             self._refill()
-        row = self._rows[self._k]
+        row = NoiseRow(self._block, self._k)
         self._k += 1
         return row
