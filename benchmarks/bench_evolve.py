@@ -1,80 +1,125 @@
-"""Evolution throughput: fitness evaluations per second on each executor, same run.
+"""Evolution throughput: fitness evaluations per second, executors interleaved in one run.
 
-    python benchmarks/bench_evolve.py [--json] [--population 32] [--steps 200]
+    python -m benchmarks.bench_evolve [--quick] [--population 40] [--steps 400]
 
-One generation of the ``avoid_obstacle`` task (each evaluation = one CoDi network grown
-and driving a Khepera for ``steps`` control steps from ``starts`` poses, all batched) is
-evaluated in-process, on a local process pool of 1 and 2 workers, and on a Dask
-``LocalCluster`` of 2 worker processes on loopback. The first generation warms up each
-executor (worker start-up, imports); the figure is the median of the following ones.
-The populations must be identical on every executor: the benchmark checks that too.
+One generation of the ``avoid_obstacle`` task at the shipped module's settings (6 starts
+x 400 steps, motion noise, mirrored, Bernoulli spikes; population 40 in chunks of 8) per
+contender and round, the contenders back to back in every round (A B C D A B C D ...):
+
+- in-process, chunk by chunk: the GA's path for a task that evaluates one chunk at a time
+  (what ``cambrain evolve`` did before generations were batched; the peer);
+- in-process, one batch: ``cambrain evolve`` now (``CoDiTask.evaluate_many``);
+- a local process pool of 2 workers, one group of chunks each;
+- a Dask ``LocalCluster`` of 2 worker processes on loopback, the same.
+
+Every contender must give the same fitness values (checked). In-process contenders report
+evaluations per CPU-second and per wall second; the parallel ones per wall second (their
+work is in other processes), with the per-round speed-up over the in-process batch and the
+machine's load.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import contextlib
+import os
 import statistics
 import time
 
 import numpy as np
 
+from benchmarks.harness import machine, num, ratio, span, table
 from cambrain.core.executors import make_executor
 from cambrain.evolution.ga import evaluate_population
 from cambrain.plugins.codi.tasks import AvoidObstacle
 
+SHIPPED = {"starts": 6, "steps": 400, "noise_translation": 0.1, "noise_rotation": 0.05,
+           "mirror": True, "coding": "bernoulli"}
 
-def measure(task, population, executor, chunk, rounds):
-    evaluate_population(task, population, 1, chunk, executor)  # warm-up
-    times, results = [], []
-    for r in range(rounds):
-        t0 = time.perf_counter()
-        results.append(evaluate_population(task, population, r, chunk, executor))
-        times.append(time.perf_counter() - t0)
-    return len(population) / statistics.median(times), results
+
+class ChunkByChunk:
+    """The task without ``evaluate_many``: the GA then submits one chunk per call."""
+
+    def __init__(self, task: AvoidObstacle) -> None:
+        self.task, self.name = task, task.name
+
+    def evaluate(self, genomes: np.ndarray, seed: int, stream: int) -> np.ndarray:
+        return self.task.evaluate(genomes, seed, stream)
+
+
+def report(quick: bool = False, population: int = 40, steps: int | None = None,
+           rounds: int | None = None) -> str:
+    steps = steps or (100 if quick else SHIPPED["steps"])
+    rounds = rounds or (2 if quick else 3)
+    task = AvoidObstacle(**{**SHIPPED, "steps": steps})
+    genomes = task.random_genomes(np.random.default_rng(0), population)
+    from distributed import LocalCluster
+
+    with contextlib.ExitStack() as stack:
+        inline = stack.enter_context(make_executor())
+        pool = stack.enter_context(make_executor(workers=2))
+        cluster = stack.enter_context(LocalCluster(
+            n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None))
+        dask = stack.enter_context(make_executor(dask=cluster.scheduler_address))
+        contenders = {
+            "in-process, chunk by chunk (peer)": (ChunkByChunk(task), inline),
+            "in-process, one batch": (task, inline),
+            "process pool, 2 workers": (task, pool),
+            "Dask LocalCluster, 2 workers": (task, dask),
+        }
+        cpu = {name: [] for name in contenders}
+        wall = {name: [] for name in contenders}
+        loads = []
+        for r in range(rounds + 1):  # round 0 warms every executor up
+            reference = None
+            for name, (t, ex) in contenders.items():
+                c0, w0 = time.process_time(), time.perf_counter()
+                fitness = evaluate_population(t, genomes, r, 8, ex)
+                c, w = time.process_time() - c0, time.perf_counter() - w0
+                if reference is None:
+                    reference = fitness
+                elif not np.array_equal(fitness, reference):
+                    raise AssertionError(f"{name} gave other fitness values")
+                if r:
+                    cpu[name].append(population / c)
+                    wall[name].append(population / w)
+            loads.append(os.getloadavg()[0])
+    names = list(contenders)
+    peer, batch = names[0], names[1]
+    rows = []
+    for name in names:
+        in_process = name.startswith("in-process")
+        per_round = ([b / a for a, b in zip(cpu[peer], cpu[name], strict=True)] if in_process
+                     else [b / a for a, b in zip(wall[batch], wall[name], strict=True)])
+        rows.append([name, span(cpu[name], num) if in_process else "-",
+                     span(wall[name], num), span(per_round, ratio)])
+    robot_steps = task.starts * steps
+    body = [
+        f"Measured by `python -m benchmarks.bench_evolve{' --quick' if quick else ''}`: "
+        f"{machine()}. One generation of `avoid_obstacle` at the shipped settings "
+        f"(population {population}, chunks of 8, {task.starts} starts x {steps} steps, "
+        f"motion noise, mirrored, Bernoulli spikes) per contender and round, {rounds} "
+        f"rounds after a warm-up; the same fitness values on every contender (checked).",
+        "",
+        table(["executor", "evaluations per CPU-s", "per wall-s",
+               "x chunk by chunk (CPU) / x one batch (wall), per round"], rows),
+        "",
+        f"One evaluation is {robot_steps:,} robot-steps: the in-process batch is "
+        f"{num(statistics.median(cpu[batch]) * robot_steps)} robot-steps per CPU-s. "
+        f"1-min load average during the rounds: "
+        f"{min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} CPUs.",
+    ]
+    return "\n".join(body)
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--population", type=int, default=32)
-    p.add_argument("--steps", type=int, default=200)
-    p.add_argument("--starts", type=int, default=2)
-    p.add_argument("--chunk", type=int, default=8)
-    p.add_argument("--rounds", type=int, default=3)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--population", type=int, default=40)
+    p.add_argument("--steps", type=int)
+    p.add_argument("--rounds", type=int)
     args = p.parse_args()
-    task = AvoidObstacle(steps=args.steps, starts=args.starts)
-    population = task.random_genomes(np.random.default_rng(0), args.population)
-    rows = {}
-    with make_executor() as ex:
-        rows["in-process"] = measure(task, population, ex, args.chunk, args.rounds)
-    for w in (1, 2):
-        with make_executor(workers=w) as ex:
-            rows[f"process pool, {w} worker{'s' if w > 1 else ''}"] = measure(
-                task, population, ex, args.chunk, args.rounds)
-    from distributed import LocalCluster
-
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                      dashboard_address=None) as cluster, \
-            make_executor(dask=cluster.scheduler_address) as ex:
-        rows["Dask LocalCluster, 2 workers"] = measure(task, population, ex, args.chunk,
-                                                       args.rounds)
-    reference = rows["in-process"][1]
-    same = all(all(np.array_equal(a, b) for a, b in zip(r[1], reference, strict=True))
-               for r in rows.values())
-    base = rows["in-process"][0]
-    out = {name: {"evaluations_per_s": rate, "speedup": rate / base}
-           for name, (rate, _) in rows.items()}
-    if args.json:
-        print(json.dumps({"results": out, "identical_fitness": same,
-                          "robot_steps_per_evaluation": args.steps * args.starts}, indent=2))
-        return
-    print(f"avoid_obstacle, population {args.population}, {args.starts} starts x "
-          f"{args.steps} steps per evaluation, chunks of {args.chunk}")
-    print(f"{'executor':32s} {'evaluations/s':>14s} {'x in-process':>13s}")
-    for name, r in out.items():
-        print(f"{name:32s} {r['evaluations_per_s']:14.2f} {r['speedup']:13.2f}")
-    print(f"identical fitness on every executor: {same}")
+    print(report(args.quick, args.population, args.steps, args.rounds))
 
 
 if __name__ == "__main__":

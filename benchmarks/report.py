@@ -19,11 +19,11 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from benchmarks import bench_codi, bench_khepera, bench_masm, bench_run, bench_scaling
+from benchmarks import bench_codi, bench_evolve, bench_khepera, bench_masm, bench_run, bench_scaling
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADINGS = {"codi": "CoDi signalling", "khepera": "Khepera simulator", "masm": "MASM",
-            "run": "A whole run", "scaling": "Scaling"}
+            "run": "A whole run", "scaling": "Scaling", "evolve": "Evolution"}
 
 
 def sections(quick: bool, only: set[str], compare: Path | None) -> dict[str, str]:
@@ -33,8 +33,9 @@ def sections(quick: bool, only: set[str], compare: Path | None) -> dict[str, str
         "codi": lambda: bench_codi.report(quick),
         "khepera": lambda: bench_khepera.report(quick),
         "run": lambda: bench_run.report(2000 if quick else 20000, 1 if quick else 3, compare),
+        "evolve": lambda: bench_evolve.report(quick),
     }
-    for name in ("codi", "khepera", "masm", "run", "scaling"):
+    for name in ("codi", "khepera", "masm", "run", "scaling", "evolve"):
         if name not in only:
             continue
         print(f"measuring {name} ...", file=sys.stderr, flush=True)

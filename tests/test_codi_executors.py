@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from cambrain.core.executors import InlineExecutor, make_executor
+from cambrain.core.executors import InlineExecutor, make_executor, parallelism
 from cambrain.evolution.ga import Evolution, GAConfig
 from cambrain.plugins.codi.tasks import AvoidObstacle
 
@@ -54,6 +54,7 @@ def test_dask_local_cluster_gives_the_same_population(inline_result):
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None) as cluster, \
             make_executor(dask=cluster.scheduler_address) as ex:
+        assert parallelism(ex) == 2  # a group of chunks per worker thread
         assert_same(evolve_with(ex), inline_result)
 
 

@@ -39,7 +39,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, help="default 0")
     p.add_argument("--mutation", type=float, help="per-segment mutation rate (default 0.01)")
     p.add_argument("--chunk", type=int,
-                   help="individuals per evaluation job, default 8 (part of the result)")
+                   help="individuals per random stream, default 8 (part of the result; a "
+                        "CoDi task evaluates all of a worker's chunks as one batch)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="evaluate on a local pool of N processes")
     where.add_argument("--dask", metavar="ADDRESS", help="evaluate on a Dask cluster")

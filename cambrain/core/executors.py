@@ -93,6 +93,18 @@ def make_executor(workers: int | None = None, dask: str | None = None, *,
         yield inline
 
 
+def parallelism(executor: cf.Executor) -> int | None:
+    """How many submitted calls ``executor`` runs at once: 1 in-process, a process pool's
+    size, a Dask cluster's worker threads now; None for any other executor (unknown)."""
+    if isinstance(executor, InlineExecutor):
+        return 1
+    if isinstance(executor, cf.ProcessPoolExecutor):
+        return executor._max_workers  # its size; not public, but stable since Python 3.2
+    if isinstance(executor, DaskExecutor):
+        return executor.threads()
+    return None
+
+
 # --- local process pool ---------------------------------------------------------------------
 @contextlib.contextmanager
 def _process_pool(workers: int) -> Iterator[cf.ProcessPoolExecutor]:
@@ -212,6 +224,13 @@ class DaskExecutor(cf.Executor):
         inner = self._inner.submit(fn, *args, **kwargs)
         inner.add_done_callback(lambda done: self._settle(outer, done))
         return outer
+
+    def threads(self) -> int | None:
+        """The cluster's worker threads now (None if the scheduler does not say)."""
+        try:
+            return sum(self._client.nthreads().values()) or None
+        except Exception:  # a lost scheduler: submit says so
+            return None
 
     def _settle(self, outer: cf.Future, inner: cf.Future) -> None:
         with self._lock:

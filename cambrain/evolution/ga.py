@@ -5,7 +5,8 @@ which is also the elitism); fill the other half with children of random pairs of
 kept half, cut by one-point crossover at the same segment position and mutated per
 segment. Fitness is evaluated in fixed chunks through a ``concurrent.futures.Executor``;
 each chunk's random stream depends only on (seed, generation, chunk), so the same seed
-gives the same population in-process, on a process pool or on a Dask cluster. After every
+gives the same population in-process, on a process pool or on a Dask cluster, whether a
+task evaluates each chunk alone or many chunks in one batch. After every
 generation the whole state is checkpointed atomically, and a resumed run continues to
 exactly the result of an uninterrupted one.
 """
@@ -13,6 +14,7 @@ exactly the result of an uninterrupted one.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import itertools
 import json
 import math
 import time
@@ -23,8 +25,10 @@ from typing import Any
 import attrs
 import numpy as np
 
+from cambrain.core.executors import parallelism
+
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from .task import EvolutionTask
+from .task import BatchedTask, EvolutionTask
 
 
 def _differences(saved: dict[str, Any], given: dict[str, Any]) -> str:
@@ -106,12 +110,39 @@ def _evaluate_chunk(task: EvolutionTask, genomes: np.ndarray, seed: int, stream:
     return np.asarray(task.evaluate(genomes, seed, stream), dtype=float)
 
 
+def _evaluate_group(task: BatchedTask, parts: list[tuple[np.ndarray, int]],
+                    seed: int) -> list[np.ndarray]:
+    results = task.evaluate_many(parts, seed)
+    if len(results) != len(parts):
+        raise ValueError(f"task '{task.name}': evaluate_many returned {len(results)} results "
+                         f"for {len(parts)} chunks")
+    return [np.asarray(r, dtype=float) for r in results]
+
+
+def _groups(parts: list[Any], k: int) -> list[list[Any]]:
+    """``parts`` in ``k`` consecutive groups whose sizes differ by at most one."""
+    size, extra = divmod(len(parts), k)
+    bounds = np.cumsum([0] + [size + (i < extra) for i in range(k)])
+    return [parts[a:b] for a, b in itertools.pairwise(bounds.tolist())]
+
+
 def evaluate_population(task: EvolutionTask, population: np.ndarray, generation_seed: int,
                         chunk: int, executor: cf.Executor) -> np.ndarray:
-    futures = [executor.submit(_evaluate_chunk, task, population[i:i + chunk], generation_seed,
-                               i // chunk)
-               for i in range(0, len(population), chunk)]
-    fitness = np.concatenate([f.result() for f in futures])
+    """Fitness of ``population``, evaluated in chunks of ``chunk`` individuals (the unit of
+    the random streams: the result depends on it, not on the executor). A task that can
+    batch chunks (:class:`BatchedTask`) gets one group of consecutive chunks per call the
+    executor runs at once (one batch in-process, one per worker), else one call a chunk."""
+    parts = [(population[i:i + chunk], i // chunk) for i in range(0, len(population), chunk)]
+    slots = parallelism(executor) if isinstance(task, BatchedTask) else None
+    if slots:
+        futures = [executor.submit(_evaluate_group, task, group, generation_seed)
+                   for group in _groups(parts, min(slots, len(parts)))]
+        results = [r for f in futures for r in f.result()]
+    else:
+        futures = [executor.submit(_evaluate_chunk, task, genomes, generation_seed, stream)
+                   for genomes, stream in parts]
+        results = [f.result() for f in futures]
+    fitness = np.concatenate(results)
     if fitness.shape != (len(population),) or not np.all(np.isfinite(fitness)):
         raise ValueError(f"task '{task.name}' returned bad fitness values: {fitness[:8]}...")
     return fitness

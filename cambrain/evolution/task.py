@@ -8,6 +8,7 @@ on the genomes, ``seed`` and ``stream``, so a fitness never depends on the execu
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -48,6 +49,16 @@ class CheckedTask(Protocol):
     parameter's name), not a traceback in a worker."""
 
     def check(self, population: int) -> None: ...
+
+
+@runtime_checkable
+class BatchedTask(Protocol):
+    """Optional: evaluate several chunks in one call, each exactly as ``evaluate`` would
+    (``[evaluate(genomes, seed, stream) for genomes, stream in parts]``), so that the GA
+    can give each worker one large batch instead of many small ones."""
+
+    def evaluate_many(self, parts: Sequence[tuple[np.ndarray, int]],
+                      seed: int) -> list[np.ndarray]: ...
 
 
 @runtime_checkable

@@ -15,6 +15,7 @@ import contextlib
 import hashlib
 import math
 import numbers
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -125,6 +126,23 @@ def wheel_speeds(step: BatchStep) -> np.ndarray:
     return np.column_stack([step.facts["speed_left"], step.facts["speed_right"]])
 
 
+class RowBlocks:
+    """Generators for consecutive blocks of rows, drawn as one: ``random((steps, N, ...))``
+    is each generator's ``random((steps, rows, ...))`` side by side on axis 1, so the rows
+    of a block get exactly the numbers their generator gives them in a batch of their own
+    (Bernoulli coding draws ``(steps, robots, inputs)`` per control step)."""
+
+    def __init__(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
+        self.rngs, self.rows = list(rngs), list(rows)
+
+    def random(self, shape: tuple[int, ...]) -> np.ndarray:
+        steps, n, *rest = shape
+        if n != sum(self.rows):
+            raise ValueError(f"{n} rows drawn, but the blocks have {sum(self.rows)}")
+        return np.concatenate([rng.random((steps, m, *rest))
+                               for rng, m in zip(self.rngs, self.rows, strict=True)], axis=1)
+
+
 @attrs.frozen(eq=False)
 class Room:
     """Where one evaluation happens: the arena, its batched backend and the backend's spec."""
@@ -229,17 +247,32 @@ class CoDiTask:
         return Room(arena, backend, backend.spec())
 
     def evaluate(self, genomes: np.ndarray, seed: int, stream: int) -> np.ndarray:
-        n = len(genomes)
+        return self.evaluate_many([(genomes, stream)], seed)[0]
+
+    def evaluate_many(self, parts: Sequence[tuple[np.ndarray, int]],
+                      seed: int) -> list[np.ndarray]:
+        """``[evaluate(genomes, seed, stream) for genomes, stream in parts]``, bit for bit,
+        as one batch: every robot of every part in one batched backend and every module in
+        one signalling engine, so the per-step work of a whole generation is a few calls.
+
+        Robots never interact (they share a space but not collisions; sensing and the CA
+        are per robot), so a robot's episode is the same in any batch; each part keeps its
+        own noise seeds and its own Bernoulli spike stream (:class:`RowBlocks`)."""
         room = self.room()
         starts = self.start_poses(room, np.random.default_rng([seed, 1]))
         k = len(starts)
         io = self.io()
+        sizes = [len(genomes) for genomes, _ in parts]
+        n = sum(sizes)
+        genomes = np.concatenate([g for g, _ in parts]) if len(parts) > 1 else parts[0][0]
         grown = grow(Chromosome.from_segments(genomes, self.space), io)
         ctl = Controller(grown.take(np.repeat(np.arange(n), k)), threshold=self.threshold,
                          max_speed=room.max_speed, reading=room.spec.reading(io.reading))
-        seeds = np.random.SeedSequence([seed, 2, stream]).spawn(n * k)
-        if self.coding == "bernoulli":  # the input spikes' own stream
-            ctl.reset(np.random.default_rng([seed, 3, stream]))
+        seeds = [s for (g, stream) in parts
+                 for s in np.random.SeedSequence([seed, 2, stream]).spawn(len(g) * k)]
+        if self.coding == "bernoulli":  # the input spikes' own stream, one per part
+            rngs = [np.random.default_rng([seed, 3, stream]) for _, stream in parts]
+            ctl.reset(rngs[0] if len(parts) == 1 else RowBlocks(rngs, [m * k for m in sizes]))
         tiled = np.tile(starts, (n, 1))
         step = room.backend.reset(tiled, seeds)
         score = np.zeros(n * k)
@@ -251,7 +284,8 @@ class CoDiTask:
             step = room.backend.step(speeds)
             score += self.step_fitness(step, room, tiled)
         room.backend.close()
-        return (score / self.steps).reshape(n, k).mean(axis=1)
+        fitness = (score / self.steps).reshape(n, k).mean(axis=1)
+        return np.split(fitness, np.cumsum(sizes)[:-1])
 
     # --- task specifics ------------------------------------------------------------------
     def drive(self, speeds: np.ndarray, step: BatchStep) -> np.ndarray:

@@ -1,0 +1,104 @@
+"""A generation evaluated as one batch gives the fitness of its chunks evaluated one by one.
+
+``CoDiTask.evaluate_many`` puts every robot of every chunk in one batched backend and every
+module in one signalling engine; the GA gives each executor slot one group of chunks. The
+chunk stays the unit of the random streams, so populations do not change (issue 11).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cambrain.core.executors import InlineExecutor, make_executor, parallelism
+from cambrain.evolution.ga import Evolution, GAConfig, _groups
+from cambrain.evolution.task import BatchedTask
+from cambrain.plugins.codi.tasks import AvoidObstacle, FollowLight, RowBlocks
+
+TASKS = {
+    # the shipped avoider's settings (Bernoulli spikes, mirrored, motion noise), shorter
+    "avoid, bernoulli, mirrored": AvoidObstacle(starts=3, steps=60, noise_translation=0.1,
+                                                noise_rotation=0.05, mirror=True,
+                                                coding="bernoulli"),
+    "follow light": FollowLight(starts=2, steps=50),
+}
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_evaluate_many_equals_each_chunk_alone(name):
+    task = TASKS[name]
+    genomes = task.random_genomes(np.random.default_rng(3), 11)
+    parts = [(genomes[0:4], 0), (genomes[4:8], 1), (genomes[8:11], 2)]
+    alone = [task.evaluate(g, 21, stream) for g, stream in parts]
+    together = task.evaluate_many(parts, 21)
+    assert [a.tolist() for a in alone] == [t.tolist() for t in together]
+    assert np.concatenate(alone).std() > 0  # the chromosomes really differ
+
+
+class ChunkByChunk:
+    """A task that can only evaluate one chunk at a time (the GA's other path)."""
+
+    def __init__(self, task):
+        self.task, self.name = task, task.name
+
+    @property
+    def genome_length(self):
+        return self.task.genome_length
+
+    def random_genomes(self, rng, n):
+        return self.task.random_genomes(rng, n)
+
+    def mutate(self, genomes, rate, rng):
+        return self.task.mutate(genomes, rate, rng)
+
+    def evaluate(self, genomes, seed, stream):
+        return self.task.evaluate(genomes, seed, stream)
+
+    def describe(self):
+        return self.task.describe()
+
+
+class Counting(ChunkByChunk):
+    def __init__(self, task):
+        super().__init__(task)
+        self.calls: list[list[int]] = []
+
+    def evaluate_many(self, parts, seed):
+        self.calls.append([stream for _, stream in parts])
+        return self.task.evaluate_many(parts, seed)
+
+
+CONFIG = GAConfig(population=10, generations=2, seed=5, chunk=3, mutation_rate=0.05)
+
+
+def test_the_ga_batches_a_generation_and_keeps_its_population():
+    task = TASKS["avoid, bernoulli, mirrored"]
+    assert isinstance(task, BatchedTask) and not isinstance(ChunkByChunk(task), BatchedTask)
+    counting = Counting(task)
+    with InlineExecutor() as ex:
+        reference = Evolution(ChunkByChunk(task), CONFIG).run(ex)
+        batched = Evolution(counting, CONFIG).run(ex)
+    assert counting.calls == [[0, 1, 2, 3], [0, 1, 2, 3]]  # one batch per generation
+    assert np.array_equal(batched.population, reference.population)
+    assert np.array_equal(batched.fitness, reference.fitness)
+    with make_executor(workers=2) as pool:
+        assert parallelism(pool) == 2
+        pooled = Evolution(task, CONFIG).run(pool)  # two groups of two chunks
+    assert np.array_equal(pooled.population, reference.population)
+    assert np.array_equal(pooled.fitness, reference.fitness)
+
+
+def test_groups_are_consecutive_and_balanced():
+    parts = list(range(7))
+    assert _groups(parts, 1) == [parts]
+    assert _groups(parts, 3) == [[0, 1, 2], [3, 4], [5, 6]]
+    assert _groups(parts, 7) == [[p] for p in parts]
+
+
+def test_row_blocks_draw_each_blocks_own_numbers():
+    rngs = [np.random.default_rng(s) for s in (1, 2)]
+    drawn = RowBlocks(rngs, [2, 3]).random((4, 5, 6))
+    assert np.array_equal(drawn[:, :2], np.random.default_rng(1).random((4, 2, 6)))
+    assert np.array_equal(drawn[:, 2:], np.random.default_rng(2).random((4, 3, 6)))
+    with pytest.raises(ValueError, match="4 rows drawn, but the blocks have 5"):
+        RowBlocks(rngs, [2, 3]).random((1, 4, 6))
