@@ -226,8 +226,11 @@ def _goal_section(spec: ReportSpec, res: Results, md: _Markdown,
         lines.append(f"| {spec.detail_label(cond)} | " +
                      " | ".join(f"{100 * c.shares.get(n, 0):.1f} %" for n in names) + " |")
     md.add("Share of steps in which each behaviour was chosen:\n\n" + "\n".join(lines))
-    md.picture(figures.goal_figure({spec.detail_label(k): v for k, v in curves.items()},
-                                   d.behaviour, d.rival),
+    by_arbiter: dict[str, dict[str, GoalCurve]] = {}
+    for key, cond, arbiter in spec.detail_keys():
+        if key in curves:
+            by_arbiter.setdefault(arbiter, {})[spec.conditions[cond]] = curves[key]
+    md.picture(figures.goal_figure(by_arbiter, d.behaviour, d.rival),
                pictures / "goal-effect.png", "P(following light chosen) against battery")
     lines = [f"| condition | battery | steps | {d.behaviour} executable | P(chosen \\| "
              f"executable) | both with {d.rival} | P({d.behaviour} \\| both) |",

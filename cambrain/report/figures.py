@@ -52,28 +52,38 @@ def survival_figure(panels: Mapping[str, Sequence[tuple[str, Survival]]],
     return fig
 
 
-def goal_figure(curves: Mapping[str, GoalCurve], behaviour: str, rival: str) -> Figure:
+def goal_figure(curves: Mapping[str, Mapping[str, GoalCurve]], behaviour: str,
+                rival: str) -> Figure:
     """P(behaviour chosen | executable) and P(... | behaviour and rival both executable)
-    against the battery level, one line per condition, with Wilson 95 % intervals."""
-    fig = Figure(figsize=(10.4, 4.0), layout="constrained")
-    a, b = fig.subplots(1, 2)
-    for name, curve in curves.items():
-        for ax, points in ((a, curve.p_chosen()), (b, curve.p_both())):
-            keep = [(x, p) for x, p in zip(curve.centres, points, strict=True) if p]
-            if not keep:
-                continue
-            xs = np.array([x for x, _ in keep])
-            ps = np.array([p for _, p in keep])
-            line, = ax.plot(xs, ps[:, 0], marker="o", ms=3, label=name)
-            ax.fill_between(xs, ps[:, 1], ps[:, 2], color=line.get_color(), alpha=0.15, lw=0)
-    a.set_title(f"P({behaviour} chosen | executable)", fontsize=9)
-    b.set_title(f"P({behaviour} chosen | it and {rival} executable)", fontsize=9)
-    for ax in (a, b):
+    against the battery level, with Wilson 95 % intervals: a row of two panels per
+    arbiter (``curves``: arbiter -> condition -> curve), a colour per condition."""
+    rows = len(curves)
+    fig = Figure(figsize=(10.4, 2.2 + 2.6 * rows), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(rows, 2, sharex=True, sharey=True, squeeze=False))
+    conditions = list(dict.fromkeys(c for per in curves.values() for c in per))
+    colours = {c: f"C{i % 10}" for i, c in enumerate(conditions)}
+    for (arbiter, per), (a, b) in zip(curves.items(), axes, strict=True):
+        for name, curve in per.items():
+            for ax, points in ((a, curve.p_chosen()), (b, curve.p_both())):
+                keep = [(x, p) for x, p in zip(curve.centres, points, strict=True) if p]
+                if not keep:
+                    continue
+                xs = np.array([x for x, _ in keep])
+                ps = np.array([p for _, p in keep])
+                ax.plot(xs, ps[:, 0], marker="o", ms=3, label=name, color=colours[name])
+                ax.fill_between(xs, ps[:, 1], ps[:, 2], color=colours[name], alpha=0.15,
+                                lw=0)
+        a.set_title(f"{arbiter}: P({behaviour} chosen | executable)", fontsize=9)
+        b.set_title(f"{arbiter}: P({behaviour} chosen | it and {rival} executable)",
+                    fontsize=9)
+        a.set_ylabel("share of steps")
+        for ax in (a, b):
+            ax.axhline(0.5, color="0.6", lw=0.6, ls=":")
+            ax.set_xlim(0, 1)
+            ax.set_ylim(-0.02, 1.02)
+    for ax in axes[-1]:
         ax.set_xlabel("battery level (fraction of max)")
-        ax.set_xlim(0, 1)
-        ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=7)
-    a.set_ylabel("share of steps")
+    axes[0, 1].legend(fontsize=7, loc="lower left")
     return fig
 
 
