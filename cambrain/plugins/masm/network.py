@@ -343,9 +343,9 @@ class MaesNetwork:
         selected against, the executable modules). The arrays are the network's own
         buffers, valid until the next call: copy what you keep.
 
-        The compiled network does it in one kernel call (encoding included), about a fifth
-        of the cost of encoding and cycling through :class:`Cycle` objects, which is what
-        a scenario run's arbiter pays every step."""
+        The compiled network does it in one kernel call (encoding included): the arbiter's
+        step costs about a third of encoding and cycling through :class:`Cycle` objects
+        (docs/performance.md, MASM)."""
         compiled = self._compiled
         if compiled is None or max_cycles < 1:
             cycle, cycles = self.run(self.encode(state, goals, protected), max_cycles)
