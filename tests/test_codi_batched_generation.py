@@ -88,6 +88,22 @@ def test_the_ga_batches_a_generation_and_keeps_its_population():
     assert np.array_equal(pooled.fitness, reference.fitness)
 
 
+def test_large_generations_are_split_into_bounded_batches(monkeypatch):
+    """In-process, a generation beyond MAX_GROUP individuals is several batches (memory
+    stays bounded), with the fitness of one batch."""
+    import cambrain.evolution.ga as ga
+
+    task = TASKS["follow light"]
+    counting = Counting(task)
+    genomes = task.random_genomes(np.random.default_rng(4), 10)
+    with InlineExecutor() as ex:
+        whole = ga.evaluate_population(counting, genomes, 3, 2, ex)
+        monkeypatch.setattr(ga, "MAX_GROUP", 4)
+        split = ga.evaluate_population(counting, genomes, 3, 2, ex)
+    assert counting.calls == [[0, 1, 2, 3, 4], [0, 1], [2, 3], [4]]  # 3 batches of <= 4
+    assert np.array_equal(whole, split)
+
+
 def test_groups_are_consecutive_and_balanced():
     parts = list(range(7))
     assert _groups(parts, 1) == [parts]

@@ -45,6 +45,9 @@ def _positive(instance: Any, attribute: attrs.Attribute, value: int) -> None:
 #: Bounds that keep one run's memory and checkpoint small: a population of 10,000 modules of
 #: the largest module file allows (16,384 cells) is 164 MB of genomes.
 MAX_POPULATION = 10_000
+#: Individuals evaluated in one batch at most (a batch holds every robot's noise block and
+#: signalling state: 320 individuals x 6 starts raise the peak by about 95 MiB).
+MAX_GROUP = 320
 MAX_GENERATIONS = 1_000_000
 #: Seeds are what a scenario's ``scenario.seed`` allows (the module file records it).
 MAX_SEED = 2**63 - 1
@@ -134,9 +137,10 @@ def evaluate_population(task: EvolutionTask, population: np.ndarray, generation_
     executor runs at once (one batch in-process, one per worker), else one call a chunk."""
     parts = [(population[i:i + chunk], i // chunk) for i in range(0, len(population), chunk)]
     slots = parallelism(executor) if isinstance(task, BatchedTask) else None
-    if slots:
+    if slots:  # at least one group per slot, and none beyond MAX_GROUP individuals
+        k = max(min(slots, len(parts)), math.ceil(len(population) / MAX_GROUP))
         futures = [executor.submit(_evaluate_group, task, group, generation_seed)
-                   for group in _groups(parts, min(slots, len(parts)))]
+                   for group in _groups(parts, min(k, len(parts)))]
         results = [r for f in futures for r in f.result()]
     else:
         futures = [executor.submit(_evaluate_chunk, task, genomes, generation_seed, stream)
