@@ -33,6 +33,19 @@ def test_the_batch_mirror_is_the_stronger_side_row_by_row(rows):
     assert Mirror(POSES).flipped(s).tolist() == expected
 
 
+@settings(max_examples=300, deadline=None)
+@given(stimuli, st.integers(0, 7), st.integers(0, 7))
+def test_one_robots_mirror_in_floats_is_the_arrays(row, a, b):
+    """``flipped_one`` (what a run's module asks each step it acts) sums in floats as
+    numpy sums fewer than 8 values; ties made on purpose (two sensors' stimulus equal)."""
+    row[a] = row[b]
+    s = np.array(row)
+    mirror = Mirror(POSES)
+    assert mirror.flipped_one(s) is bool(mirror.flipped(s)[0])
+    assert mirror.flipped_one(s) == right_side_stronger(s, POSES)
+    assert mirror.flipped_one(np.zeros(8)) is False  # nothing seen: as evolved
+
+
 def test_training_mirrored_is_the_scenario_mirror_on_every_robot(tmp_path):
     """The task's batched evaluation with mirror = true drives each robot as a scenario's
     mirrored module would: the same wheels for the same readings, robot by robot (the

@@ -160,7 +160,7 @@ class CoDiModule:
             left, right = ctl.act(values[None, :])[0]
             return MotorCommand(float(left), float(right))
         stimulus = ctl.stimulus_one(values)
-        if self._mirror is not None and self._mirror.flipped(stimulus)[0]:
+        if self._mirror is not None and self._mirror.flipped_one(stimulus):
             right, left = ctl.act_one(stimulus, self._mirror.perm)
             return MotorCommand(left, right)
         left, right = ctl.act_one(stimulus, self._identity)

@@ -61,20 +61,32 @@ class CompiledNetwork(GatherNetwork):
         super().set_state(excitatory, inhibitory, accumulators)
         self._dirty = True
 
+    def one_step_ready(self, n: int) -> bool:
+        """Whether :meth:`coded_step` can run ``n`` steps: one module, not set by hand."""
+        return self.population == 1 and not self._dirty and self.grown.io is not None \
+            and n >= 1
+
     def coded_step(self, stimulus: np.ndarray, perm: np.ndarray, rate: float,
-                   phase: np.ndarray, n: int, counts: np.ndarray) -> bool:
+                   phase: np.ndarray, n: int, counts: np.ndarray,
+                   uniforms: np.ndarray | None = None) -> bool:
         """One module's control step in one compiled call: ``stimulus[perm]`` rate-coded
-        deterministically (``phase`` [n_in] updated in place), ``n`` steps, the outputs'
-        spike counts into ``counts``; the same as ``spike_trains`` then :meth:`step`.
+        deterministically (``phase`` [n_in] updated in place), or by Bernoulli trials
+        against ``uniforms`` [n, n_in] when given; ``n`` steps, the outputs' spike counts
+        into ``counts``; the same as ``spike_trains`` then :meth:`step`.
         False (nothing done) where that path must run instead: a population other
         than 1, or a state set by hand (whose first step is the gather engine's)."""
-        if self.population != 1 or self._dirty or self.grown.io is None or n < 1:
+        if not self.one_step_ready(n):
             return False
         spikes = np.empty((n, len(self._in_flat)), bool)
         out = np.empty((n, self.n_outputs), bool)
-        kernels.coded_steps(stimulus, perm, rate, phase, spikes, self._code.reshape(-1),
-                            self._acc.reshape(-1), self._wiring, self._wo, self._codes, out,
-                            self.threshold, ACC_FLOOR, counts)
+        if uniforms is None:
+            kernels.coded_steps(stimulus, perm, rate, phase, spikes, self._code.reshape(-1),
+                                self._acc.reshape(-1), self._wiring, self._wo, self._codes,
+                                out, self.threshold, ACC_FLOOR, counts)
+        else:
+            kernels.drawn_steps(stimulus, perm, rate, uniforms, spikes, self._code.reshape(-1),
+                                self._acc.reshape(-1), self._wiring, self._wo, self._codes,
+                                out, self.threshold, ACC_FLOOR, counts)
         return True
 
     def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:

@@ -82,16 +82,21 @@ class Controller:
     def act_one(self, stimulus: np.ndarray, perm: np.ndarray) -> tuple[float, float]:
         """One robot's wheel speeds (left, right) from its stimulus ``[n_inputs]`` (input i
         takes ``stimulus[perm[i]]``): :meth:`act` for a population of 1, in one compiled
-        call and floats where the coding is deterministic (the same spikes, counts and
-        speeds; ``tests/test_codi_controller_one.py``)."""
-        io = self.io
-        counts = np.empty(self.network.n_outputs, np.int64)
-        if (io.coding != "deterministic" or not hasattr(self.network, "coded_step")
-                or not self.network.coded_step(stimulus, perm, io.input_rate,
-                                               self._phase[0], io.steps_per_action, counts)):
+        call and floats (the same spikes, counts and speeds, Bernoulli coding drawing the
+        same uniforms from the same rng; ``tests/test_codi_controller_one.py``)."""
+        io, net = self.io, self.network
+        steps = io.steps_per_action
+        unseeded = io.coding == "bernoulli" and self._rng is None  # act's error says so
+        if (io.coding not in ("deterministic", "bernoulli") or unseeded
+                or not hasattr(net, "one_step_ready") or not net.one_step_ready(steps)):
             return tuple(self._act_stimulus(stimulus[perm][None, :])[0].tolist())
+        uniforms = None
+        if io.coding == "bernoulli":  # spike_trains draws (steps, 1, n): the same numbers
+            uniforms = self._rng.random((steps, 1, len(perm))).reshape(steps, len(perm))
+        counts = np.empty(net.n_outputs, np.int64)
+        net.coded_step(stimulus, perm, io.input_rate, self._phase[0], steps, counts, uniforms)
         self.last_counts = counts[None, :]
-        full, steps = io.rate_full, io.steps_per_action
+        full = io.rate_full
         left, right = counts.tolist()
         lo, span = io.silent, io.busy - io.silent  # IOMapping.speeds, in floats
         return (self.max_speed * (lo + span * min(left / steps / full, 1.0)),

@@ -222,3 +222,24 @@ def coded_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, phase: np.n
         for k in range(steps):
             c += out[k, j]
         counts[j] = c
+
+
+@kernel
+def drawn_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, uniforms: np.ndarray,
+                spikes: np.ndarray, code: np.ndarray, acc: np.ndarray, wiring: np.ndarray,
+                wo: np.ndarray, codes: np.ndarray, out: np.ndarray, threshold: int,
+                floor: int, counts: np.ndarray) -> None:
+    """:func:`coded_steps` with Bernoulli coding: input ``i`` spikes at step ``k`` where
+    ``uniforms[k, i] < rate * stimulus[perm[i]]`` (the uniforms drawn as
+    :func:`.io_mapping.spike_trains` draws them for one robot)."""
+    steps = out.shape[0]
+    for i in range(perm.shape[0]):
+        p = rate * stimulus[perm[i]]
+        for k in range(steps):
+            spikes[k, i] = uniforms[k, i] < p
+    signal_steps(code, acc, wiring, wo, codes, spikes, out, threshold, floor)
+    for j in range(out.shape[1]):
+        c = 0
+        for k in range(steps):
+            c += out[k, j]
+        counts[j] = c

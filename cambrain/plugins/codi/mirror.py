@@ -59,12 +59,28 @@ class Mirror:
         self.perm = mirror_permutation(self.poses)
         y = self.poses[:, 1]
         self._right, self._left = y < 0, y > 0
+        # flipped_one's sums in floats: numpy adds fewer than 8 values one after another
+        right, left = np.flatnonzero(self._right).tolist(), np.flatnonzero(self._left).tolist()
+        self._sides = (right, left) if max(len(right), len(left)) < 8 else None
 
     def flipped(self, stimulus: np.ndarray) -> np.ndarray:
         """[N] whether each robot's right side is the more stimulated
         (:func:`right_side_stronger`, row by row)."""
         s = np.asarray(stimulus, dtype=float).reshape(-1, len(self.poses))
         return s[:, self._right].sum(axis=1) > s[:, self._left].sum(axis=1)
+
+    def flipped_one(self, stimulus: np.ndarray) -> bool:
+        """:meth:`flipped` of one robot's stimulus ``[n]``, summed in floats in numpy's
+        order (a module in a run asks every step it acts; six array calls cost 8 us)."""
+        if self._sides is None:
+            return bool(self.flipped(stimulus)[0])
+        s = stimulus.tolist()
+        right = left = 0.0
+        for i in self._sides[0]:
+            right += s[i]
+        for i in self._sides[1]:
+            left += s[i]
+        return right > left
 
     def readings(self, values: np.ndarray, flipped: np.ndarray) -> np.ndarray:
         """[N, n] readings, reflected in the rows that are ``flipped``."""
