@@ -17,9 +17,16 @@ def _kernels_compiled() -> None:
     test: a clean clone has no cache, and the tests that hold a command to a time bar
     (tests/hostile, 10 s) must measure the command, not the first compilation of about
     ten kernels (8-12 s on two loaded cores), whatever order the tests run in."""
-    from cambrain.core import load_scenario, run_scenario
+    import numpy as np
 
-    run_scenario(load_scenario(ARENAS / "simple.toml", ["scenario.max_steps=2"]))
+    from cambrain.core import build, load_scenario
+
+    run = build(load_scenario(ARENAS / "simple.toml", ["scenario.max_steps=2"]))
+    run.run()  # the backend's and the arbiter's kernels
+    percept = run.backend.reset(1)
+    for behavior in run.behaviors:  # every behaviour's, whether the 2 steps chose it or not
+        behavior.module.reset(np.random.default_rng(0))
+        behavior.module.act(percept)
 
 
 @pytest.fixture

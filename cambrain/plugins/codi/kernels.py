@@ -196,6 +196,19 @@ def stimulus_of(values: np.ndarray, low: float, high: float, high_salient: bool,
 
 
 @kernel
+def signal_and_count(code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: np.ndarray,
+                     codes: np.ndarray, spikes: np.ndarray, out: np.ndarray, threshold: int,
+                     floor: int, counts: np.ndarray) -> None:
+    """:func:`signal_steps`, then each output's spike count over the steps into ``counts``."""
+    signal_steps(code, acc, wiring, wo, codes, spikes, out, threshold, floor)
+    for j in range(out.shape[1]):
+        c = 0
+        for k in range(out.shape[0]):
+            c += out[k, j]
+        counts[j] = c
+
+
+@kernel
 def coded_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, phase: np.ndarray,
                 spikes: np.ndarray, code: np.ndarray, acc: np.ndarray, wiring: np.ndarray,
                 wo: np.ndarray, codes: np.ndarray, out: np.ndarray, threshold: int,
@@ -216,12 +229,7 @@ def coded_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, phase: np.n
             prev = level
         ph = ph + p * np.float64(steps)
         phase[i] = ph - np.floor(ph + 1e-9)
-    signal_steps(code, acc, wiring, wo, codes, spikes, out, threshold, floor)
-    for j in range(out.shape[1]):
-        c = 0
-        for k in range(steps):
-            c += out[k, j]
-        counts[j] = c
+    signal_and_count(code, acc, wiring, wo, codes, spikes, out, threshold, floor, counts)
 
 
 @kernel
@@ -237,9 +245,4 @@ def drawn_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, uniforms: n
         p = rate * stimulus[perm[i]]
         for k in range(steps):
             spikes[k, i] = uniforms[k, i] < p
-    signal_steps(code, acc, wiring, wo, codes, spikes, out, threshold, floor)
-    for j in range(out.shape[1]):
-        c = 0
-        for k in range(steps):
-            c += out[k, j]
-        counts[j] = c
+    signal_and_count(code, acc, wiring, wo, codes, spikes, out, threshold, floor, counts)
