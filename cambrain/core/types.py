@@ -130,9 +130,12 @@ class Decision:
     @property
     def selected(self) -> str | None:
         """The behaviour with the largest weight, or None when nothing acts."""
-        if not self.active:
+        active = self.active
+        if len(active) == 1:  # a selecting arbiter's answer, every step of most runs
+            return next(iter(active))
+        if not active:
             return None
-        return max(self.active.items(), key=lambda kv: kv[1])[0]
+        return max(active.items(), key=lambda kv: kv[1])[0]
 
 
 @attrs.frozen(eq=False)
