@@ -30,10 +30,11 @@ from .ga import (
     saved_config,
 )
 from .plot import fitness_figure, save_fitness_plot
-from .task import CheckedTask, EvolutionTask, SavesModules
+from .task import BatchedTask, CheckedTask, EvolutionTask, SavesModules
 
 __all__ = [
-    "FORMAT", "MAX_GENERATIONS", "MAX_POPULATION", "MAX_SEED", "CheckedTask", "CheckpointError",
+    "FORMAT", "MAX_GENERATIONS", "MAX_POPULATION", "MAX_SEED", "BatchedTask", "CheckedTask",
+    "CheckpointError",
     "Evolution", "EvolutionResult", "EvolutionTask", "GAConfig", "Generation", "SavesModules",
     "crossover_segments", "evaluate_population", "fitness_figure", "load_checkpoint",
     "next_population", "save_checkpoint", "save_fitness_plot", "saved_config",
