@@ -114,10 +114,57 @@ def crossover() -> None:
             print(f"{space} P={population}: compiled {line[0]:.1f} us, fused {line[1]:.1f} us")
 
 
+def control_step_work(name: str, one: bool):
+    """A run's control step of a shipped module (its own coding and steps per action) on
+    changing readings: ``Controller.act_one`` (what a scenario's CoDi behaviour calls) or
+    the array path ``Controller.act`` for a population of 1 (its reference)."""
+    from cambrain.plugins.codi.controller import Controller
+    from cambrain.plugins.khepera.spec import khepera_spec
+
+    module = load_shipped(name)
+    reading = khepera_spec().reading(module.io.reading)
+    ctl = Controller(grow_module(module), threshold=module.threshold, max_speed=80.0,
+                     reading=reading)
+    ctl.reset(np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    rows = rng.integers(int(reading.low), int(reading.high) + 1, (64, 8))
+    perm = np.arange(8)
+    cells = math.prod(module.space) * module.io.steps_per_action
+    state = {"k": 0}
+
+    def work() -> float:
+        values = rows[state["k"] % 64]
+        state["k"] += 1
+        if one:
+            ctl.act_one(ctl.stimulus_one(values), perm)
+        else:
+            ctl.act(values[None, :])
+        return float(cells)
+
+    return work
+
+
+def control_steps(rounds: int, budget: float) -> str:
+    rows = []
+    for name in ("avoid_obstacle", "follow_light"):
+        module = load_shipped(name)
+        res = interleave({"one": control_step_work(name, True),
+                          "array": control_step_work(name, False)}, rounds, budget)
+        c = res["one"]
+        rows.append([f"shipped `{name}` ({module.io.coding} coding), "
+                     f"{module.io.steps_per_action} steps", span(c.cpu_rates, num),
+                     span(c.wall_rates, num), num(res["array"].cpu),
+                     span(ratios(c, res["array"]), ratio), f"{c.cpu / CAM8:.2f}"])
+    return table(["a run's control step, one module", "`act_one`, per CPU-s", "per wall-s",
+                  "`act` (array path), per CPU-s", "x array path (per round)", "x CAM-8"],
+                 rows)
+
+
 def report(quick: bool = False) -> str:
     rounds, budget = (3, 0.15) if quick else (7, 0.3)
     return "\n".join([f"Measured by `python benchmarks/bench_codi.py`: {machine()}. "
                       "Cell updates per second.", "", single(rounds, budget), "",
+                      control_steps(rounds, budget), "",
                       batch(rounds, budget, 20 if quick else 100), "",
                       f"Anchors: {ANCHORS}."])
 

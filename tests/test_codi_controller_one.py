@@ -71,3 +71,22 @@ def test_act_one_after_a_state_set_by_hand_takes_the_array_path():
     for _ in range(3):
         assert fast.act_one(fast.stimulus_one(values), np.arange(8)) == \
             tuple(ref.act(values[None, :])[0].tolist())
+
+
+def test_act_one_after_a_reset_uses_the_new_state():
+    """The one-call path keeps flat views of the state between calls; a reset replaces the
+    state arrays, and the next steps must run on the new ones."""
+    fast, ref = pair("follow_light", "light")
+    rng = np.random.default_rng(5)
+    rows = rng.integers(50, 501, (30, 8))
+    for values in rows[:10]:
+        fast.act_one(fast.stimulus_one(values), np.arange(8))
+        ref.act(values[None, :])
+    for c in (fast, ref):
+        c.reset(np.random.default_rng(7))
+    for values in rows[10:]:
+        assert fast.act_one(fast.stimulus_one(values), np.arange(8)) == \
+            tuple(ref.act(values[None, :])[0].tolist())
+        assert np.array_equal(fast.network._code, ref.network._code)
+        assert np.array_equal(fast.network._acc, ref.network._acc)
+    assert ref.network._code.any()  # signals ran through the module

@@ -77,17 +77,27 @@ class CompiledNetwork(GatherNetwork):
         than 1, or a state set by hand (whose first step is the gather engine's)."""
         if not self.one_step_ready(n):
             return False
-        spikes = np.empty((n, len(self._in_flat)), bool)
-        out = np.empty((n, self.n_outputs), bool)
+        spikes, out, code, acc = self._one_buffers(n)
         if uniforms is None:
-            kernels.coded_steps(stimulus, perm, rate, phase, spikes, self._code.reshape(-1),
-                                self._acc.reshape(-1), self._wiring, self._wo, self._codes,
-                                out, self.threshold, ACC_FLOOR, counts)
+            kernels.coded_steps(stimulus, perm, rate, phase, spikes, code, acc, self._wiring,
+                                self._wo, self._codes, out, self.threshold, ACC_FLOOR, counts)
         else:
-            kernels.drawn_steps(stimulus, perm, rate, uniforms, spikes, self._code.reshape(-1),
-                                self._acc.reshape(-1), self._wiring, self._wo, self._codes,
-                                out, self.threshold, ACC_FLOOR, counts)
+            kernels.drawn_steps(stimulus, perm, rate, uniforms, spikes, code, acc,
+                                self._wiring, self._wo, self._codes, out, self.threshold,
+                                ACC_FLOOR, counts)
         return True
+
+    def _one_buffers(self, n: int) -> tuple[np.ndarray, ...]:
+        """coded_step's scratch for ``n`` steps and flat views of the state, made again only
+        when ``n`` or the state arrays change (a run's module calls it every time it acts:
+        making them cost about a fifth of the call)."""
+        key = (n, id(self._code), id(self._acc))
+        if getattr(self, "_one_key", None) != key:
+            self._one = (np.empty((n, len(self._in_flat)), bool),
+                         np.empty((n, self.n_outputs), bool),
+                         self._code.reshape(-1), self._acc.reshape(-1))
+            self._one_key = key
+        return self._one
 
     def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:
         """``n`` synchronous steps; ``inputs`` ``bool [n, P, n_in]`` or None (silent);
