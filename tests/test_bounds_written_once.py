@@ -15,6 +15,8 @@ from pydantic import BaseModel, ValidationError
 from cambrain.core import load_scenario
 from cambrain.core.validation import _unwrap, range_text
 from cambrain.plugins.arbiters.vote import VoteArbiter, VoteParams
+from cambrain.plugins.codi import task_params
+from cambrain.plugins.codi import tasks as codi_tasks
 from cambrain.plugins.khepera import KheperaBatch, KheperaParams, Noise
 from cambrain.plugins.khepera.params import NoiseParams
 from cambrain.plugins.programmed.braitenberg import (
@@ -56,6 +58,9 @@ CASES = [
     # dt = 0.01: the top speed then travels little enough per substep (a relation of three)
     (KheperaParams, lambda **kw: KheperaBatch(ARENA, 1, dt=0.01, **kw), {}),
     (RerunOptions, lambda **kw: RerunLogger(kw.pop("sink", "x.rrd"), **kw), {}),
+    # the evolution tasks, made in Python as the GA's API makes them
+    (task_params.AvoidObstacleParams, codi_tasks.AvoidObstacle, {}),
+    (task_params.FollowLightParams, codi_tasks.FollowLight, {}),
 ]
 
 

@@ -24,15 +24,16 @@ import numpy as np
 
 from cambrain.core import Arena, BackendSpec, Box, CambrainError, Circle, Lamp, load_scenario
 from cambrain.core.batched import BatchedBackend, BatchStep, make_batched
+from cambrain.core.validation import schema_validator
 
 from .chromosome import Chromosome, mutate, random_segments
 from .controller import Controller
 from .growth import grow
 from .io_mapping import IOMapping
-from .limits import MAX_STEPS_PER_ACTION, signal_problem, space_problem
+from .limits import signal_problem, space_problem
 from .mirror import Mirror
 from .module_file import ModuleFile, save_module
-from .task_params import AvoidObstacleParams, FollowLightParams
+from .task_params import AvoidObstacleParams, CoDiTaskParams, FollowLightParams
 
 #: The room the tasks train in unless a scenario file is given: walls, blocks and pillars
 #: at all angles of approach, one lamp (reach 600 mm) in the upper-right corner.
@@ -69,26 +70,6 @@ def _whole(value: Any) -> Any:
     return value
 
 
-def _count(low: int, high: int):
-    def check(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
-        if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
-            raise ValueError(f"{attribute.name} must be an integer in {low:,}..{high:,}, "
-                             f"got {value!r}")
-    return check
-
-
-#: Steps of one episode and episodes per individual: the cost of one evaluation.
-MAX_STEPS = 100_000
-MAX_STARTS = 1_000
-
-
-def _at_least(low: float):
-    def check(instance: Any, attribute: attrs.Attribute, value: float) -> None:
-        if not value >= low:
-            raise ValueError(f"{attribute.name} must be >= {low}, got {value}")
-    return check
-
-
 def _flag(value: Any) -> bool:
     """``true``/``false`` (or 1/0): ``bool("maybe")`` would silently be True."""
     if isinstance(value, bool):
@@ -100,9 +81,11 @@ def _flag(value: Any) -> bool:
     raise ValueError(f"must be true or false, got {value!r}")
 
 
-def _fraction(instance: Any, attribute: attrs.Attribute, value: float) -> None:
-    if not 0.0 <= value <= 1.0:
-        raise ValueError(f"{attribute.name} must be in [0, 1], got {value}")
+# Each bound is written once, in the tasks' schemas (task_params.py), whose words the
+# errors use; the attrs classes only convert (``cambrain evolve --param`` validates first).
+_CODI = schema_validator(CoDiTaskParams)
+_AVOID = schema_validator(AvoidObstacleParams)
+_FOLLOW = schema_validator(FollowLightParams)
 
 
 def floreano_mondada(wheel_speeds: np.ndarray, proximity: np.ndarray,
@@ -161,32 +144,31 @@ class CoDiTask:
     """Shared machinery: genome <-> chromosome, batched episodes, module files."""
 
     space: tuple[int, ...] = attrs.field(default=(12, 12), converter=_space)
-    steps: int = attrs.field(default=300, converter=_whole, validator=_count(1, MAX_STEPS))
-    starts: int = attrs.field(default=3, converter=_whole, validator=_count(1, MAX_STARTS))
+    steps: int = attrs.field(default=300, converter=_whole, validator=_CODI)
+    starts: int = attrs.field(default=3, converter=_whole, validator=_CODI)
     steps_per_action: int = attrs.field(default=12, converter=_whole,
-                                        validator=_count(1, MAX_STEPS_PER_ACTION))
-    neuron_density: float = attrs.field(default=0.04, converter=float, validator=_fraction)
+                                        validator=_CODI)
+    neuron_density: float = attrs.field(default=0.04, converter=float, validator=_CODI)
     inhibitory_fraction: float = attrs.field(default=0.3, converter=float,
-                                             validator=_fraction)
-    threshold: int = attrs.field(default=2, converter=int, validator=_at_least(1))
-    noise_ir: float = attrs.field(default=0.10, converter=float, validator=_fraction)
-    noise_light: float = attrs.field(default=0.05, converter=float, validator=_fraction)
+                                             validator=_CODI)
+    threshold: int = attrs.field(default=2, converter=_whole, validator=_CODI)
+    noise_ir: float = attrs.field(default=0.10, converter=float, validator=_CODI)
+    noise_light: float = attrs.field(default=0.05, converter=float, validator=_CODI)
     #: motion noise (docs/khepera.md); 0 by default, as the modules shipped before it
-    noise_translation: float = attrs.field(default=0.0, converter=float, validator=_fraction)
-    noise_rotation: float = attrs.field(default=0.0, converter=float, validator=_fraction)
+    noise_translation: float = attrs.field(default=0.0, converter=float, validator=_CODI)
+    noise_rotation: float = attrs.field(default=0.0, converter=float, validator=_CODI)
     #: mm/s; None: the backend's limit (its spec's ``action.max_speed``)
     max_speed: float | None = attrs.field(default=None, converter=attrs.converters.optional(
-        float), validator=attrs.validators.optional(_at_least(1.0)))
-    input_rate: float = attrs.field(default=1.0, converter=float, validator=_fraction)
-    busy_speed: float = attrs.field(default=-1.0, converter=float)
+        float), validator=_CODI)
+    input_rate: float = attrs.field(default=1.0, converter=float, validator=_CODI)
+    busy_speed: float = attrs.field(default=-1.0, converter=float, validator=_CODI)
     collision_penalty: float = attrs.field(default=3.0, converter=float,
-                                           validator=_at_least(0.0))
+                                           validator=_CODI)
     scenario: str | None = None
     #: run the module as ``mirror = true`` does in a scenario (version 3, off by default)
     mirror: bool = attrs.field(default=False, converter=_flag)
     #: rate coding of the inputs (:func:`.io_mapping.spike_trains`), stored in the module file
-    coding: str = attrs.field(default="deterministic", validator=attrs.validators.in_(
-        ("deterministic", "bernoulli")))
+    coding: str = attrs.field(default="deterministic", validator=_CODI)
     #: the batched backend kind the task trains on (``cambrain plugins`` lists them)
     backend: str = "khepera"
 
@@ -358,15 +340,16 @@ class AvoidObstacle(CoDiTask):
 
     crossed: bool = attrs.field(default=True, converter=_flag)
     collision_penalty: float = attrs.field(default=100.0, converter=float,
-                                           validator=_at_least(0.0))
-    escape: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+                                           validator=_AVOID)
+    escape: float = attrs.field(default=0.0, converter=float, validator=_AVOID)
     escape_distance: float = attrs.field(default=200.0, converter=float,
-                                         validator=_at_least(1.0))
+                                         validator=_AVOID)
     start_clearance_max: float = attrs.field(default=0.0, converter=float,
-                                             validator=_at_least(0.0))
-    handoff: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
-    turn_away: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
-    handoff_speed: float = attrs.field(default=60.0, converter=float)
+                                             validator=_AVOID)
+    handoff: float = attrs.field(default=0.0, converter=float, validator=_AVOID)
+    turn_away: float = attrs.field(default=0.0, converter=float, validator=_AVOID)
+    handoff_speed: float = attrs.field(default=60.0, converter=float,
+                                         validator=_AVOID)
 
     name = "avoid_obstacle"
     Params = AvoidObstacleParams  # the parameters' schema (cambrain.core.params)
@@ -423,17 +406,19 @@ class FollowLight(CoDiTask):
     stops the module as soon as any sensor sees the lamp, so what pays is being turned
     toward the lamp at that moment, which a module trained alone is not asked for."""
 
-    start_near: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
-    start_far: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+    start_near: float = attrs.field(default=0.0, converter=float, validator=_FOLLOW)
+    start_far: float = attrs.field(default=0.0, converter=float, validator=_FOLLOW)
     fitness_range: float = attrs.field(default=0.0, converter=float,
-                                       validator=_at_least(0.0))
-    goal_bonus: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
-    goal_radius: float = attrs.field(default=150.0, converter=float, validator=_at_least(0.0))
-    handoff: float = attrs.field(default=0.0, converter=float, validator=_at_least(0.0))
+                                       validator=_FOLLOW)
+    goal_bonus: float = attrs.field(default=0.0, converter=float, validator=_FOLLOW)
+    goal_radius: float = attrs.field(default=150.0, converter=float, validator=_FOLLOW)
+    handoff: float = attrs.field(default=0.0, converter=float, validator=_FOLLOW)
     handoff_distance: float = attrs.field(default=800.0, converter=float,
-                                          validator=_at_least(0.0))
-    handoff_speed: float = attrs.field(default=60.0, converter=float)
-    handoff_obstacle: float = attrs.field(default=700.0, converter=float)
+                                          validator=_FOLLOW)
+    handoff_speed: float = attrs.field(default=60.0, converter=float,
+                                         validator=_FOLLOW)
+    handoff_obstacle: float = attrs.field(default=700.0, converter=float,
+                                            validator=_FOLLOW)
 
     name = "follow_light"
     Params = FollowLightParams
