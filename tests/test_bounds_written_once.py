@@ -19,6 +19,8 @@ from cambrain.plugins.codi import task_params
 from cambrain.plugins.codi import tasks as codi_tasks
 from cambrain.plugins.khepera import KheperaBatch, KheperaParams, Noise
 from cambrain.plugins.khepera.params import NoiseParams
+from cambrain.plugins.masm import MasmArbiter
+from cambrain.plugins.masm.params import MasmArbiterParams
 from cambrain.plugins.programmed.braitenberg import (
     AvoidObstacle,
     AvoidObstacleParams,
@@ -54,6 +56,7 @@ CASES = [
     (FactParams, FactBelow, {"fact": "collided", "value": 0.5}),
     (BatteryBelowParams, BatteryBelow, {"fraction": 0.5}),
     (VoteParams, VoteArbiter, {}),
+    (MasmArbiterParams, MasmArbiter, {}),
     (NoiseParams, lambda **kw: Noise.from_value(kw), {}),
     # dt = 0.01: the top speed then travels little enough per substep (a relation of three)
     (KheperaParams, lambda **kw: KheperaBatch(ARENA, 1, dt=0.01, **kw), {}),

@@ -17,9 +17,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from cambrain.core import Behavior, Decision, MotorCommand, Situation
+from cambrain.core.validation import check_field
 
 from .network import MaesNetwork
-from .params import MAX_CYCLES, MasmParameters
+from .params import MasmArbiterParams, MasmParameters
 
 
 class MasmArbiter:
@@ -30,10 +31,7 @@ class MasmArbiter:
                  decay: float = 0.9, retention: float = 0.0) -> None:
         self.params = MasmParameters(pi=pi, theta=theta, phi=phi, gamma=gamma, delta=delta,
                                      decay=decay, retention=retention)
-        if (isinstance(max_cycles, bool) or not isinstance(max_cycles, int)
-                or not 1 <= max_cycles <= MAX_CYCLES):
-            raise ValueError(f"max_cycles must be an integer in 1..{MAX_CYCLES} (cycles per "
-                             f"control step), got {max_cycles!r}")
+        check_field(MasmArbiterParams, "max_cycles", max_cycles)
         self.max_cycles = max_cycles
         self.network: MaesNetwork | None = None
         self._names: tuple[str, ...] = ()

@@ -5,22 +5,29 @@ from __future__ import annotations
 import attrs
 
 from cambrain.core import Params
-from cambrain.core.converters import is_number
 from cambrain.core.limits import MAX_PARAMETER
-from cambrain.core.validation import Integer, Number
+from cambrain.core.validation import Integer, Number, schema_validator
 
 #: the most MASM cycles one control step may run, so that one decision stays bounded
 MAX_CYCLES = 1000
 
 
-def _positive(instance: object, attribute: attrs.Attribute, value: float) -> None:
-    if not (is_number(value) and value > 0):
-        raise ValueError(f"{attribute.name} must be a finite number > 0, got {value!r}")
+class MasmArbiterParams(Params):
+    """The ``masm`` arbiter's parameters in a scenario (:class:`MasmParameters` and
+    ``max_cycles``); defaults are the paper's."""
+
+    pi: Number(le=MAX_PARAMETER, gt=0.0, description="mean activation kept") = 4.5
+    theta: Number(le=MAX_PARAMETER, gt=0.0, description="initial threshold") = 3.0
+    phi: Number(0.0, MAX_PARAMETER, description="energy per true proposition") = 1.2
+    gamma: Number(le=MAX_PARAMETER, gt=0.0, description="energy per goal") = 0.8
+    delta: Number(0.0, MAX_PARAMETER, description="energy taken by protected goals") = 1.0
+    max_cycles: Integer(1, MAX_CYCLES, description="cycles per control step") = 20
+    decay: Number(gt=0.0, lt=1.0, description="threshold factor after no selection") = 0.9
+    retention: Number(ge=0.0, lt=1.0, description="share of its activation a selected "
+                      "module keeps (Maes, the paper: 0)") = 0.0
 
 
-def _non_negative(instance: object, attribute: attrs.Attribute, value: float) -> None:
-    if not (is_number(value) and value >= 0):
-        raise ValueError(f"{attribute.name} must be a finite number >= 0, got {value!r}")
+_SCHEMA = schema_validator(MasmArbiterParams)
 
 
 @attrs.frozen
@@ -37,31 +44,11 @@ class MasmParameters:
     with more input, for example from a goal, win more often.
     """
 
-    pi: float = attrs.field(default=4.5, validator=_positive)
-    theta: float = attrs.field(default=3.0, validator=_positive)
-    phi: float = attrs.field(default=1.2, validator=_non_negative)
-    gamma: float = attrs.field(default=0.8, validator=_positive)
-    delta: float = attrs.field(default=1.0, validator=_non_negative)
-    decay: float = attrs.field(default=0.9, validator=_positive)
-    retention: float = attrs.field(default=0.0, validator=_non_negative)
-
-    def __attrs_post_init__(self) -> None:
-        if not self.decay < 1.0:
-            raise ValueError(f"decay must be in (0, 1), got {self.decay}")
-        if not self.retention < 1.0:
-            raise ValueError(f"retention must be in [0, 1), got {self.retention}")
-
-
-class MasmArbiterParams(Params):
-    """The ``masm`` arbiter's parameters in a scenario (:class:`MasmParameters` and
-    ``max_cycles``); defaults are the paper's."""
-
-    pi: Number(le=MAX_PARAMETER, gt=0.0, description="mean activation kept") = 4.5
-    theta: Number(le=MAX_PARAMETER, gt=0.0, description="initial threshold") = 3.0
-    phi: Number(0.0, MAX_PARAMETER, description="energy per true proposition") = 1.2
-    gamma: Number(le=MAX_PARAMETER, gt=0.0, description="energy per goal") = 0.8
-    delta: Number(0.0, MAX_PARAMETER, description="energy taken by protected goals") = 1.0
-    max_cycles: Integer(1, MAX_CYCLES, description="cycles per control step") = 20
-    decay: Number(gt=0.0, lt=1.0, description="threshold factor after no selection") = 0.9
-    retention: Number(ge=0.0, lt=1.0, description="share of its activation a selected "
-                      "module keeps (Maes, the paper: 0)") = 0.0
+    # each bound is the scenario schema's (MasmArbiterParams above), in its words
+    pi: float = attrs.field(default=4.5, validator=_SCHEMA)
+    theta: float = attrs.field(default=3.0, validator=_SCHEMA)
+    phi: float = attrs.field(default=1.2, validator=_SCHEMA)
+    gamma: float = attrs.field(default=0.8, validator=_SCHEMA)
+    delta: float = attrs.field(default=1.0, validator=_SCHEMA)
+    decay: float = attrs.field(default=0.9, validator=_SCHEMA)
+    retention: float = attrs.field(default=0.0, validator=_SCHEMA)
