@@ -137,10 +137,10 @@ def evaluate_population(task: EvolutionTask, population: np.ndarray, generation_
     executor runs at once (one batch in-process, one per worker), else one call a chunk."""
     parts = [(population[i:i + chunk], i // chunk) for i in range(0, len(population), chunk)]
     slots = parallelism(executor) if isinstance(task, BatchedTask) else None
-    if slots:  # at least one group per slot, and none beyond MAX_GROUP individuals
-        k = max(min(slots, len(parts)), math.ceil(len(population) / MAX_GROUP))
+    if slots:  # a group per slot, none beyond MAX_GROUP individuals, none empty
+        k = min(len(parts), max(slots, math.ceil(len(population) / MAX_GROUP)))
         futures = [executor.submit(_evaluate_group, task, group, generation_seed)
-                   for group in _groups(parts, min(k, len(parts)))]
+                   for group in _groups(parts, k)]
         results = [r for f in futures for r in f.result()]
     else:
         futures = [executor.submit(_evaluate_chunk, task, genomes, generation_seed, stream)

@@ -23,6 +23,7 @@ class CompiledNetwork(GatherNetwork):
 
     def __init__(self, grown: Grown, threshold: int = 2) -> None:
         super().__init__(grown, threshold)
+        self._one_key: tuple[int, int, int] | None = None  # see _one_buffers
         P, N = self.population, self._n
         cell_base = (np.arange(P) * (N + 1))[:, None]
         silent = np.repeat(cell_base[:, 0] + N, N)
@@ -92,7 +93,7 @@ class CompiledNetwork(GatherNetwork):
         when ``n`` or the state arrays change (a run's module calls it every time it acts:
         making them cost about a fifth of the call)."""
         key = (n, id(self._code), id(self._acc))
-        if getattr(self, "_one_key", None) != key:
+        if self._one_key != key:
             self._one = (np.empty((n, len(self._in_flat)), bool),
                          np.empty((n, self.n_outputs), bool),
                          self._code.reshape(-1), self._acc.reshape(-1))

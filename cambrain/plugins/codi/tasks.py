@@ -246,7 +246,7 @@ class CoDiTask:
         io = self.io()
         sizes = [len(genomes) for genomes, _ in parts]
         n = sum(sizes)
-        genomes = np.concatenate([g for g, _ in parts]) if len(parts) > 1 else parts[0][0]
+        genomes = np.concatenate([g for g, _ in parts])
         grown = grow(Chromosome.from_segments(genomes, self.space), io)
         ctl = Controller(grown.take(np.repeat(np.arange(n), k)), threshold=self.threshold,
                          max_speed=room.max_speed, reading=room.spec.reading(io.reading))
@@ -254,7 +254,7 @@ class CoDiTask:
                  for s in np.random.SeedSequence([seed, 2, stream]).spawn(len(g) * k)]
         if self.coding == "bernoulli":  # the input spikes' own stream, one per part
             rngs = [np.random.default_rng([seed, 3, stream]) for _, stream in parts]
-            ctl.reset(rngs[0] if len(parts) == 1 else RowBlocks(rngs, [m * k for m in sizes]))
+            ctl.reset(RowBlocks(rngs, [m * k for m in sizes]))
         tiled = np.tile(starts, (n, 1))
         step = room.backend.reset(tiled, seeds)
         score = np.zeros(n * k)

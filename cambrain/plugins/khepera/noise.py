@@ -33,8 +33,6 @@ from .sensing import LIGHT_START, blank_counts, ir_counts, light_counts
 
 IR_BACKGROUND_MAX = 6  # Khepera Simulator 2.0: 0..6 at random when nothing is seen
 _PER_STEP = 8 + 8 + 8 + 2  # ir gain, ir background, light gain, wheel gain
-NOISE_FIELDS = ("ir_mult", "ir_background", "light_mult", "wheel_mult", "ir_blank",
-                "light_blank")
 _MOTION_KEY = 0x6D6F7469  # "moti": the motion generator's extra spawn-key word
 
 
@@ -60,6 +58,16 @@ class NoiseBlock:
     light_blank: np.ndarray | None  # int: light readings when no lamp is in reach
 
 
+class _AtStep:
+    """A :class:`NoiseRow` field: the block's field of that name, at the row's step."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, row: NoiseRow, owner: type | None = None) -> np.ndarray:
+        return getattr(row._block, self.name)[row._k]
+
+
 class NoiseRow:
     """One step's noise for N robots: step ``k`` of a :class:`NoiseBlock`, its fields
     sliced when read (a stream hands out a row every step, and most steps read only some
@@ -70,21 +78,10 @@ class NoiseRow:
     def __init__(self, block: NoiseBlock, k: int) -> None:
         self._block, self._k = block, k
 
-    @property
-    def ir_mult(self) -> np.ndarray:  # [N, 8]
-        return self._block.ir_mult[self._k]
-
-    @property
-    def ir_background(self) -> np.ndarray:  # [N, 8]
-        return self._block.ir_background[self._k]
-
-    @property
-    def light_mult(self) -> np.ndarray:  # [N, 8]
-        return self._block.light_mult[self._k]
-
-    @property
-    def wheel_mult(self) -> np.ndarray:  # [N, 2]
-        return self._block.wheel_mult[self._k]
+    ir_mult = _AtStep()  # [N, 8]
+    ir_background = _AtStep()  # [N, 8]
+    light_mult = _AtStep()  # [N, 8]
+    wheel_mult = _AtStep()  # [N, 2]
 
     def blank_ir(self) -> np.ndarray:
         """IR counts of robots whose rays all miss (a fresh array)."""
@@ -181,10 +178,10 @@ class NoiseStream:
                     mrng.random(out=self._m[i, k:])
         if k < self.block:
             rest = self._derive(self._u[:, k:], None if self._m is None else self._m[:, k:])
-            for name in NOISE_FIELDS:
-                field = getattr(self._block, name)
-                if field is not None:
-                    field[k:] = getattr(rest, name)
+            for field in attrs.fields(NoiseBlock):
+                mine = getattr(self._block, field.name)
+                if mine is not None:
+                    mine[k:] = getattr(rest, field.name)
         return NoiseRow(self._derive(first, first_motion), 0)
 
     def next(self) -> NoiseRow:

@@ -362,17 +362,16 @@ class MaesNetwork:
         try:
             values = np.fromiter(chain(state.values(), goals.values(), protected.values()),
                                  np.float64, len(self._select_where))
-        except (TypeError, ValueError):  # the slow path names the bad value
+        except (TypeError, ValueError):  # not numbers
             values = None
-        win = -2
-        if values is not None:
-            win, ties, cycles, self._threshold, threshold = compiled.select(
-                values, self._select_where, self._select_counts, self._select_use, self._a,
-                self._threshold, max_cycles)
-        if win == -2:  # a bad value: encode says which, in its words
+        result = None if values is None else compiled.select(
+            values, self._select_where, self._select_counts, self._select_use, self._a,
+            self._threshold, max_cycles)
+        if result is None or result[0] == -2:  # nothing changed: encode says what is wrong
             self.encode(state, goals, protected)
             raise ValueError(f"bad situation values: {dict(state)}, {dict(goals)}, "
                              f"{dict(protected)}")
+        win, ties, cycles, self._threshold, threshold = result
         if ties > 1:  # the rng chooses among the tied, as cycle_encoded does
             winners = compiled.winners(compiled.seen[win])
             win = int(winners[self._rng.integers(winners.size)])
