@@ -46,20 +46,21 @@ def avoid_results():
 
 
 def test_evolved_avoidance_rarely_touches_and_keeps_moving(avoid_results):
-    """The Braitenberg baseline never touches here; the round-3 module (docs/codi.md) is in
-    contact on about 0.1 % of steps, at about the baseline's forward speed."""
+    """The Braitenberg baseline never touches here; the shipped module (docs/codi.md) is
+    in contact on well under 0.5 % of steps, at about the baseline's forward speed."""
     evolved, baseline = avoid_results["evolved"], avoid_results["baseline"]
     assert evolved.collision_rate < 0.005, avoid_results  # under 0.5 % of steps in contact
     assert evolved.mean_speed > 0.75 * baseline.mean_speed  # it avoids by moving
 
 
-# ahead on the left (45 and 10 deg), dead ahead (both front sensors), ahead on the right;
-# > 0: turns right (away from the left), < 0: turns left
-@pytest.mark.parametrize("sensors, way", [([1, 2], 1), ([2], 1), ([2, 3], 1), ([3], -1),
-                                          ([3, 4], -1)])
+# ahead on the left (45 deg, alone and with the 10-degree sensor), dead ahead (both front
+# sensors), ahead on the right; > 0: turns right (away from the left), < 0: turns left
+@pytest.mark.parametrize("sensors, way", [([1], 1), ([1, 2], 1), ([2, 3], 1), ([3, 4], -1),
+                                          ([4], -1)])
 def test_evolved_avoidance_turns_away_from_a_close_obstacle_ahead(sensors, way):
     """Mirrored, it turns on the spot away from the side an obstacle ahead is on (right for
-    one dead ahead, as evolved); one beside it (sensors 0, 5) it drives along."""
+    one dead ahead, as evolved). The round-4 module answers the 45-degree sensors; a front
+    sensor alone it drives past (an obstacle ahead lights both front sensors together)."""
     module = load_shipped("avoid_obstacle")
     spec = khepera_spec()
     policy = codi_policy(module, mirror=True)(spec, 1)

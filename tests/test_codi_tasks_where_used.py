@@ -1,6 +1,7 @@
 """Evolution task parameters that train modules where the paper's network uses them:
 follow_light from where Table 3 runs it, avoid_obstacle in narrow places, handed over
-like the network hands over, and paid for leaving; training arenas are not evaluation ones."""
+like the network hands over, and paid for leaving; training and validation arenas are not
+evaluation ones, and the shipped modules were trained in training arenas."""
 
 from __future__ import annotations
 
@@ -9,24 +10,45 @@ import pytest
 
 from cambrain.core import load_scenario
 from cambrain.core.batched import BatchStep, make_batched
+from cambrain.plugins.codi import load_shipped
 from cambrain.plugins.codi.tasks import AvoidObstacle, FollowLight
 from cambrain.plugins.khepera.world import WorldArrays
 
 from .conftest import ARENAS
 
 TRAINING = sorted((ARENAS / "training").glob("*.toml"))
-EVALUATION = [ARENAS / f"{n}.toml" for n in ("simple", "noisy", "chaotic")]
+VALIDATION = sorted((ARENAS / "validation").glob("*.toml"))
+#: every arena a shipped module is judged in: the three conditions and the unseen arenas
+EVALUATION = [*(ARENAS / f"{n}.toml" for n in ("simple", "noisy", "chaotic")),
+              *sorted((ARENAS.parent / "tests" / "arenas").glob("unseen_*.toml"))]
 
 
-def test_training_arenas_are_not_evaluation_arenas():
-    assert len(TRAINING) >= 2
+def _apart(path, others) -> None:
+    arena = load_scenario(path).arena
+    for other in others:
+        assert arena != other, path
+        shared = set(arena.obstacles) & set(other.obstacles)
+        assert len(shared) <= 1, (path, shared)
+
+
+def test_training_and_validation_arenas_are_not_evaluation_arenas():
+    assert len(TRAINING) >= 2 and len(VALIDATION) >= 2 and len(EVALUATION) == 5
     evaluation = [load_scenario(p).arena for p in EVALUATION]
-    for path in TRAINING:
-        arena = load_scenario(path).arena
-        for other in evaluation:
-            assert arena != other, path
-            shared = set(arena.obstacles) & set(other.obstacles)
-            assert len(shared) <= 1, (path, shared)
+    for path in [*TRAINING, *VALIDATION]:
+        _apart(path, evaluation)
+    for path in VALIDATION:  # the arenas that chose among candidates were not trained in
+        _apart(path, [load_scenario(p).arena for p in TRAINING])
+
+
+@pytest.mark.parametrize("name", ["avoid_obstacle", "follow_light"])
+def test_the_shipped_modules_were_trained_in_a_training_arena(name):
+    """Each shipped module's file records the room it was evolved in: a file of
+    arenas/training (the built-in room shares simple.toml's four obstacles), with the
+    arena it had then (its hash)."""
+    made = load_shipped(name).made["task_params"]
+    path = ARENAS.parent / made["scenario"]
+    assert path in TRAINING, made["scenario"]
+    assert made["arena_sha"] == AvoidObstacle(scenario=str(path)).describe()["arena_sha"]
 
 
 def test_follow_light_starts_where_table3_runs_it():

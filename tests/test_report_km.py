@@ -60,6 +60,17 @@ def test_without_censoring_it_is_the_share_still_alive(t):
         assert km.at(u) == pytest.approx(sum(x > u for x in t) / len(t))
 
 
+def test_when_all_die_at_one_step_the_median_and_its_interval_are_that_step():
+    km = kaplan_meier([2500] * 100, [True] * 100)
+    assert km.median() == (2500.0, 2500.0, 2500.0)
+
+
+@given(st.lists(st.integers(1, 50), min_size=1, max_size=40))
+def test_when_every_run_dies_the_interval_ends_by_the_last_death(t):
+    median, low, high = kaplan_meier(t, [True] * len(t)).median()
+    assert low <= median <= high <= max(t)
+
+
 def test_all_censored_is_all_alive_and_no_median():
     km = kaplan_meier([5, 9, 20000], [False, False, False])
     assert km.at(1e9) == 1.0 and km.median() == (None, None, None)

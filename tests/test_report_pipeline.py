@@ -88,6 +88,17 @@ def test_the_survival_table_says_what_the_rows_say(report):
             assert cells[5].startswith(f"{sorted(r['steps'] for r in rows)[1]:,}")
 
 
+def test_the_cost_is_the_runs_own_cpu_time(report):
+    _, results, out, _ = report
+    text = out.read_text()
+    for meta in sorted(results.glob("*.json")):
+        cost = json.loads(meta.read_text())
+        assert cost["run_cpu_seconds"] > 0 and cost["wall_seconds"] > 0, meta.name
+        line = next(x for x in text.splitlines() if x.startswith(f"| `{cost['id']}` |"))
+        assert f"| {cost['run_cpu_seconds']:,.1f} |" in line
+    assert "not measured" not in text
+
+
 def test_the_hand_written_part_follows_the_generated_verdicts(report):
     text = report[2].read_text()
     verdicts = text.index("| claim | paper / target | here | verdict |")
@@ -179,3 +190,88 @@ def test_a_spec_with_a_bad_sensitivity_parameter_is_refused(tmp_path, capsys):
     bad.write_text(SPEC.format(root=ROOT) + '\n[sensitivity]\nparams = { rho = 1.0 }\n')
     assert main(["report", "run", "--spec", str(bad)]) == 2
     assert "rho" in capsys.readouterr().err
+
+
+SENSITIVITY_SPEC = """
+[defaults]
+seeds = 2
+steps = 200
+
+[conditions.full]
+scenario = "{root}/arenas/simple.toml"
+label = "full battery"
+
+[conditions.short]
+scenario = "{root}/arenas/simple.toml"
+label = "short battery"
+set = ["robot.battery.initial=120"]
+
+[modules]
+evolved = []
+
+[arbiters]
+masm = []
+
+[sensitivity]
+conditions = ["full", "short"]
+params = {{ pi = 4.5 }}
+factors = [0.5, 1.0, 2.0]
+
+[detail]
+conditions = ["full"]
+battery_bins = 4
+"""
+
+
+@pytest.fixture(scope="module")
+def sensitivity_report(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sensitivity")
+    spec_file = tmp / "results.toml"
+    spec_file.write_text(SENSITIVITY_SPEC.format(root=ROOT))
+    spec = load_spec(spec_file)
+    run_cells(spec, tmp / "results", say=lambda _: None)
+    return spec, tmp / "results", build_report(spec, tmp / "results", tmp / "results.md",
+                                               say=lambda _: None).read_text()
+
+
+def test_sensitivity_runs_in_each_condition_named(sensitivity_report):
+    spec, results, text = sensitivity_report
+    assert spec.sensitivity_conditions == ("full", "short")
+    for cond, label in (("full", "full battery"), ("short", "short battery")):
+        for f in ("0.5", "2"):
+            rows = read_rows(results / f"{cond}.pi.x{f}.csv")
+            assert [r["seed"] for r in rows] == [1, 2]
+        assert f"## Sensitivity to MASM's parameters ({label}, evolved modules)" in text
+        assert f"results/sensitivity-{cond}.png" in text
+    # 120 units of battery last 120 steps: every run of the short condition dies (a floor),
+    # every run of the full one lives 200 steps (a ceiling): neither can show a fall
+    short = next(x for x in text.splitlines()
+                 if x.startswith("| MASM is robust around the paper's parameters (short"))
+    assert "x1: 0/2 alive" in short and "a floor" in short and short.endswith("| n/a |")
+    full = next(x for x in text.splitlines()
+                if x.startswith("| MASM is robust around the paper's parameters (full"))
+    assert "a ceiling" in full and full.endswith("| n/a |")
+
+
+def test_a_goal_claim_without_low_battery_steps_is_said_to_be_untestable(sensitivity_report):
+    # 200 steps never take a 2,500 battery below half: the claim's row says so
+    text = sensitivity_report[2]
+    row = next(x for x in text.splitlines()
+               if x.startswith("| goals make following light be chosen more often at low "
+                               "battery (full battery) |"))
+    assert "never executable below half a battery" in row and row.endswith(
+        "| not testable here |")
+
+
+def test_the_shipped_spec_loads_and_every_cell_is_a_valid_scenario():
+    spec = load_spec(ROOT / "reports" / "results.toml")
+    assert spec.full and (spec.seeds, spec.steps) == (100, 20000)
+    assert set(spec.conditions) == {"simple", "chaotic", "noisy", "simple-250"}
+    assert set(spec.sensitivity) == {"pi", "theta", "gamma", "phi", "delta"}
+    assert {0.5, 0.75, 1.5, 2.0} <= set(spec.factors)
+    groups = {c.group for c in spec.cells}
+    assert groups == {"survival", "alone", "sensitivity"}
+    for cell in spec.cells:  # every override names a real key with an allowed value
+        load_scenario(ROOT / cell.scenario, list(cell.sets))
+    for key, _, _ in spec.detail_keys():
+        assert spec.detail_cell(key) in {c.id for c in spec.cells}

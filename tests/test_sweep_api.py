@@ -77,7 +77,11 @@ def test_a_dask_local_cluster_gives_the_same_rows(inline):
 
 
 def test_a_local_pool_gives_the_same_rows(inline):
-    assert run_sweep(SMALL, workers=2).rows == inline.rows
+    on_pool = run_sweep(SMALL, workers=2)
+    assert on_pool.rows == inline.rows
+    # the runs' CPU time is counted where they ran: the pool's workers are the
+    # forkserver's children, which getrusage(RUSAGE_CHILDREN) here never sees
+    assert inline.cpu_seconds > 0 and on_pool.cpu_seconds > 0.3 * inline.cpu_seconds
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])

@@ -274,26 +274,28 @@ def _sensitivity_section(spec: ReportSpec, res: Results, md: _Markdown,
     if not spec.sensitivity:
         return
     ids = {c.id for c in spec.cells}
-    points: dict[str, list[tuple[float, Survival]]] = {}
-    rows = [survival_head("parameter", "value")]
-    for param, value in spec.sensitivity.items():
-        for f in spec.factors:
-            cell = spec.sensitivity_id(param, f)
-            if cell not in ids:
-                continue
-            s = res.survival(cell)
-            rows.append(survival_row([param, f"{value * f:g} (x{f:g})"], s))
-            if s is not None:
-                points.setdefault(param, []).append((f, s))
-    if not points:
-        return
-    cond = spec.conditions[spec.sensitivity_condition]
-    md.add(f"## Sensitivity to MASM's parameters ({cond}, evolved modules)")
-    md.add("Each parameter scaled alone (`--set arbiter.<param>=...`), the others at the "
-           "paper's values (x1 is the masm/evolved cell above).")
-    md.picture(figures.sensitivity_figure(points, cond), pictures / "sensitivity.png",
-               "share alive against MASM parameter factors")
-    md.add("\n".join(rows))
+    for condition in spec.sensitivity_conditions:
+        points: dict[str, list[tuple[float, Survival]]] = {}
+        rows = [survival_head("parameter", "value")]
+        for param, value in spec.sensitivity.items():
+            for f in spec.factors:
+                cell = spec.sensitivity_id(condition, param, f)
+                if cell not in ids:
+                    continue
+                s = res.survival(cell)
+                rows.append(survival_row([param, f"{value * f:g} (x{f:g})"], s))
+                if s is not None:
+                    points.setdefault(param, []).append((f, s))
+        if not points:
+            continue
+        label = spec.conditions[condition]
+        md.add(f"## Sensitivity to MASM's parameters ({label}, evolved modules)")
+        md.add("Each parameter scaled alone (`--set arbiter.<param>=...`), the others at the "
+               "paper's values (x1 is the masm/evolved cell above).")
+        md.picture(figures.sensitivity_figure(points, label),
+                   pictures / f"sensitivity-{condition}.png",
+                   f"share alive against MASM parameter factors, {label}")
+        md.add("\n".join(rows))
 
 
 def _verdict(ok: bool | None) -> str:
@@ -347,19 +349,24 @@ def _agreement_section(spec: ReportSpec, res: Results, md: _Markdown,
     for cond, c in curves.items():
         pool = c.pooled(0.5)
         lo, hi = pool["low_exec"], pool["high_exec"]
-        if not lo[1] or not hi[1]:
+        claim = (f"| goals make following light be chosen more often at low battery "
+                 f"({spec.detail_label(cond)}) | yes (Figure 11) | ")
+        if not lo[1] or not hi[1]:  # said, not dropped: a missing row reads as no claim
+            side = "below" if not lo[1] else "above"
+            lines.append(f"{claim}following light was never executable {side} half a "
+                         f"battery | not testable here |")
             continue
         plo, phi = lo[0] / lo[1], hi[0] / hi[1]
         ci_lo, ci_hi = _ci(lo), _ci(hi)
         higher = ci_lo[0] > ci_hi[1]
-        lines.append(f"| goals make following light be chosen more often at low battery "
-                     f"({spec.detail_label(cond)}) | yes (Figure 11) | P(chosen \\| executable): "
-                     f"{100 * plo:.1f} % below half a battery, {100 * phi:.1f} % above "
-                     f"| {_verdict(higher)} |")
-    sens = _knife_edge(spec, res)
-    if sens is not None:
-        lines.append(f"| MASM is robust around the paper's parameters | (implied) | {sens[1]} "
-                     f"| {_verdict(sens[0])} |")
+        lines.append(f"{claim}P(chosen \\| executable): {100 * plo:.1f} % below half a "
+                     f"battery, {100 * phi:.1f} % above | {_verdict(higher)} |")
+    for condition in spec.sensitivity_conditions:
+        sens = _knife_edge(spec, res, condition)
+        if sens is not None:
+            lines.append(f"| MASM is robust around the paper's parameters "
+                         f"({spec.conditions[condition]}) | (implied) | {sens[1]} "
+                         f"| {_verdict(sens[0])} |")
     md.add("\n".join(lines))
     hand = spec.path.parent / HAND_WRITTEN
     if hand.is_file():
@@ -404,8 +411,9 @@ def _outlives(a: Survival, b: Survival) -> bool | None:
     return None
 
 
-def _knife_edge(spec: ReportSpec, res: Results) -> tuple[bool, str] | None:
-    base = res.survival(spec.survival_id(spec.sensitivity_condition))
+def _knife_edge(spec: ReportSpec, res: Results,
+                condition: str) -> tuple[bool | None, str] | None:
+    base = res.survival(spec.survival_id(condition))
     if base is None or not spec.sensitivity:
         return None
     falls = []
@@ -413,12 +421,18 @@ def _knife_edge(spec: ReportSpec, res: Results) -> tuple[bool, str] | None:
         for f in spec.factors:
             if f == 1.0:
                 continue
-            s = res.survival(spec.sensitivity_id(param, f))
+            s = res.survival(spec.sensitivity_id(condition, param, f))
             if s is not None and s.alive_ci[1] < base.alive_ci[0]:
                 falls.append(f"{param} x{f:g}: {s.alive_at_end}/{s.n}")
     text = (f"x1: {base.alive_at_end}/{base.n} alive; significantly fewer at "
             + ", ".join(falls)) if falls else f"x1: {base.alive_at_end}/{base.n} alive; " \
         "no factor significantly worse"
+    cells = [res.survival(spec.sensitivity_id(condition, p, f))
+             for p in spec.sensitivity for f in spec.factors]
+    if not falls and all(s is None or s.alive_at_end == s.n for s in cells):
+        return None, text + " (a ceiling: every run lived, so this condition cannot show a fall)"
+    if base.alive_at_end == 0:
+        return None, text + " (a floor: no run lived at x1, so no fall can show)"
     return not falls, text
 
 
@@ -427,18 +441,31 @@ def _cost_section(spec: ReportSpec, res: Results, md: _Markdown) -> None:
     metas += [m for m in (res.detail(k) for k, _, _ in spec.detail_keys()) if m]
     if not metas:
         return
-    lines = ["| result | runs | steps run | CPU s | CPU s per 1,000 steps |",
-             "|---|---|---|---|---|"]
-    cpu = steps = runs = 0.0
+    lines = ["| result | runs | steps run | wall s | CPU s of the runs | CPU s per 1,000 steps |",
+             "|---|---|---|---|---|---|"]
+    cpu = steps = runs = wall = 0.0
+    unmeasured = 0
     for m in metas:
         n, k = _run_steps(res, m)
-        c = m.get("cpu_seconds", 0.0)
-        cpu, steps, runs = cpu + c, steps + k, runs + n
-        lines.append(f"| `{m['id']}` | {n} | {k:,} | {c:,.1f} | "
-                     f"{1000 * c / k if k else float('nan'):.2f} |")
+        w = m.get("wall_seconds", 0.0)
+        wall, steps, runs = wall + w, steps + k, runs + n
+        c = m.get("run_cpu_seconds")  # older files' cpu_seconds missed the pool's workers
+        if c is None:
+            unmeasured += 1
+            cells = "not measured | -"
+        else:
+            cpu += c
+            cells = f"{c:,.1f} | {1000 * c / k if k else float('nan'):.2f}"
+        lines.append(f"| `{m['id']}` | {n} | {k:,} | {w:,.0f} | {cells} |")
     md.add("## Cost")
-    md.add(f"{len(metas)} result files, {runs:,.0f} runs, {steps:,.0f} steps, {cpu:,.0f} CPU "
-           f"seconds (this process and its children, as the run phase measured them).")
+    text = (f"{len(metas)} result files, {runs:,.0f} runs, {steps:,.0f} steps, {wall:,.0f} "
+            f"wall seconds; the runs' CPU time, each measured in the process that ran it: "
+            f"{cpu:,.0f} seconds")
+    if unmeasured:
+        text += (f" over the {len(metas) - unmeasured} files that measured it ({unmeasured} "
+                 "were run before it was measured per run, and their run phase's own "
+                 "figure missed the pool's workers)")
+    md.add(text + ".")
     md.add("\n".join(lines))
 
 

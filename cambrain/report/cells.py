@@ -3,7 +3,7 @@
 A cell is one scenario with fixed ``--set`` overrides, run over seeds ``1..seeds`` for
 ``steps`` steps. The spec names conditions (scenario + overrides), module types and
 arbiters (crossed into the survival grid), modules alone (baselines, in every condition),
-MASM parameters and factors (sensitivity, in one condition) and the cells re-run with
+MASM parameters and factors (sensitivity, in the conditions named) and the cells re-run with
 per-step statistics (``[detail]``).
 """
 
@@ -58,7 +58,7 @@ class ReportSpec:
     modules: tuple[str, ...]
     arbiters: tuple[str, ...]
     alone: tuple[str, ...]
-    sensitivity_condition: str
+    sensitivity_conditions: tuple[str, ...]
     sensitivity: Mapping[str, float]  # param -> the paper's value
     factors: tuple[float, ...]
     detail: Detail
@@ -93,10 +93,10 @@ class ReportSpec:
         cond, arb = next((c, a) for k, c, a in self.detail_keys() if k == key)
         return self.survival_id(cond, arbiter=arb)
 
-    def sensitivity_id(self, param: str, factor: float) -> str:
+    def sensitivity_id(self, condition: str, param: str, factor: float) -> str:
         if factor == 1.0:
-            return self.survival_id(self.sensitivity_condition)
-        return f"{self.sensitivity_condition}.{param}.x{factor:g}"
+            return self.survival_id(condition)
+        return f"{condition}.{param}.x{factor:g}"
 
 
 def _strings(value: Any, where: str, path: Path) -> tuple[str, ...]:
@@ -155,25 +155,29 @@ def load_spec(path: str | Path = SPEC, seeds: int | None = None,
             cells.append(Cell(f"{cond}.alone.{module}", "alone", scenario, sets,
                               {"condition": cond, "module": module}))
     sens = doc.get("sensitivity", {})
-    sens_cond = sens.get("condition", next(iter(cond_sets)))
-    if sens_cond not in cond_sets:
-        raise CambrainError(f"{path}: sensitivity.condition '{sens_cond}' is not one of the "
-                            f"conditions ({', '.join(cond_sets)})")
+    sens_conds = sens.get("conditions", [sens.get("condition", next(iter(cond_sets)))])
+    if isinstance(sens_conds, str):
+        sens_conds = [sens_conds]
+    for sens_cond in sens_conds:
+        if sens_cond not in cond_sets:
+            raise CambrainError(f"{path}: sensitivity.conditions: '{sens_cond}' is not one "
+                                f"of the conditions ({', '.join(cond_sets)})")
     params = {k: float(v) for k, v in sens.get("params", {}).items()}
     unknown = set(params) - set(SENSITIVITY_PARAMS)
     if unknown:
         raise CambrainError(f"{path}: sensitivity.params: {sorted(unknown)} are not MASM "
                             f"parameters ({', '.join(SENSITIVITY_PARAMS)})")
     factors = tuple(float(f) for f in sens.get("factors", []))
-    scenario, base = cond_sets[sens_cond]
-    for param, value in params.items():
-        for factor in factors:
-            if factor == 1.0:
-                continue
-            cells.append(Cell(f"{sens_cond}.{param}.x{factor:g}", "sensitivity", scenario,
-                              (*base, f"arbiter.{param}={value * factor:g}"),
-                              {"condition": sens_cond, "param": param,
-                               "factor": f"{factor:g}"}))
+    for sens_cond in sens_conds:
+        scenario, base = cond_sets[sens_cond]
+        for param, value in params.items():
+            for factor in factors:
+                if factor == 1.0:
+                    continue
+                cells.append(Cell(f"{sens_cond}.{param}.x{factor:g}", "sensitivity",
+                                  scenario, (*base, f"arbiter.{param}={value * factor:g}"),
+                                  {"condition": sens_cond, "param": param,
+                                   "factor": f"{factor:g}"}))
     d = doc.get("detail", {})
     detail = Detail(tuple(d.get("conditions", [])), d.get("behaviour", "following_light"),
                     d.get("rival", "going_straight"), int(d.get("battery_bins", 10)),
@@ -193,7 +197,7 @@ def load_spec(path: str | Path = SPEC, seeds: int | None = None,
                             f"type or arbiter")
     labels = {k: v.get("label", k) for k, v in conditions.items()}
     return ReportSpec(path, seeds, steps, (seeds, steps) == default, labels,
-                      tuple(modules), tuple(arbiters), tuple(alone), sens_cond, params,
+                      tuple(modules), tuple(arbiters), tuple(alone), tuple(sens_conds), params,
                       factors, detail, doc.get("paper", {}), tuple(cells))
 
 

@@ -11,7 +11,8 @@ For distinct death times t_i with n_i runs at risk and d_i deaths:
 - log-log band (Kalbfleisch & Prentice), which stays inside [0, 1]:
   S(t) ** exp(+-z * se / log S(t)), se = sqrt(sum d_i / (n_i (n_i - d_i)))
 - median: the first t with S(t) <= 0.5; its confidence interval (Brookmeyer & Crowley) is
-  where the upper and the lower band first fall to 0.5 or below (None: not reached).
+  where the upper and the lower band first fall to 0.5 or below (None: not reached); where
+  every run has died (S = 0) both bands are 0, so the interval ends by the last death.
 """
 
 from __future__ import annotations
@@ -85,10 +86,13 @@ def kaplan_meier(durations: np.ndarray | list[float], died: np.ndarray | list[bo
         spread = z * np.sqrt(cum) / log_s  # < 0; nan where S = 1 or S = 0
         lower = survival ** np.exp(-spread)
         upper = survival ** np.exp(spread)
+    # once every run has died the curve is 0 with no run left to doubt it: the band
+    # closes there (carrying the last band on would put the median's upper limit beyond
+    # the last death: "not reached" for 100 runs that all died at step 2,500)
     zero = survival <= 0
     se = np.where(zero, 0.0, se)
     lower = np.where(zero, 0.0, lower)
-    upper = np.where(zero, np.nan_to_num(np.r_[1.0, upper[:-1]], nan=1.0), upper)
+    upper = np.where(zero, 0.0, upper)
     upper = np.where(np.isnan(upper), 1.0, upper)
     lower = np.where(np.isnan(lower), 0.0, lower)
     return KaplanMeier(times, at_risk, deaths, survival, se, lower, upper, len(t), level)

@@ -12,11 +12,9 @@ in this process with :class:`~cambrain.report.observe.SelectionStats` and, for o
 
 from __future__ import annotations
 
-import contextlib
 import json
-import resource
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -56,14 +54,6 @@ def is_done(meta: Path, settings: dict[str, Any]) -> bool:
     return all(recorded.get(k) == v for k, v in settings.items())
 
 
-def _cpu() -> float:
-    total = 0.0
-    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
-        r = resource.getrusage(who)
-        total += r.ru_utime + r.ru_stime
-    return total
-
-
 def _write_json(path: Path, data: Any) -> None:
     with atomic_open(path, "w") as f:
         json.dump(data, f, indent=1)
@@ -81,11 +71,12 @@ def run_cells(spec: ReportSpec, results: Path, workers: int | None = None,
             skipped += 1
             continue
         say(f"run {cell.id}: {spec.seeds} seeds x {spec.steps} steps")
-        with _timed() as cost:
-            rows = sweep_cell(cell.scenario, cell.sets, seeds_of(spec), spec.steps,
-                              results / f"{cell.id}.csv", workers)
+        wall = time.perf_counter()
+        rows, cpu = sweep_cell(cell.scenario, cell.sets, seeds_of(spec), spec.steps,
+                               results / f"{cell.id}.csv", workers)
         _write_json(meta, {**settings, "id": cell.id, "group": cell.group,
-                           "labels": dict(cell.labels), "runs": len(rows), **cost})
+                           "labels": dict(cell.labels), "runs": len(rows),
+                           **_cost(wall, cpu)})
         ran += 1
     for key, _, _ in spec.detail_keys():
         cell_id = spec.detail_cell(key)
@@ -98,16 +89,13 @@ def run_cells(spec: ReportSpec, results: Path, workers: int | None = None,
     return {"ran": ran, "skipped": skipped}
 
 
-@contextlib.contextmanager
-def _timed() -> Iterator[dict[str, float]]:
-    """Wall and CPU seconds (this process and its children) of a block, into a dict."""
-    cost: dict[str, float] = {}
-    wall, cpu = time.perf_counter(), _cpu()
-    try:
-        yield cost
-    finally:
-        cost["wall_seconds"] = round(time.perf_counter() - wall, 3)
-        cost["cpu_seconds"] = round(_cpu() - cpu, 3)
+def _cost(wall_start: float, cpu: float) -> dict[str, float]:
+    """A result file's cost: wall seconds since ``wall_start``; ``run_cpu_seconds``, the
+    runs' own CPU time summed (``getrusage`` of this process and its children would miss
+    a pool's workers, which are the forkserver's children; files from before this was
+    measured have a ``cpu_seconds`` that is not the runs' and is not shown)."""
+    return {"wall_seconds": round(time.perf_counter() - wall_start, 3),
+            "run_cpu_seconds": round(cpu, 3)}
 
 
 def run_detail(spec: ReportSpec, cell: Cell, condition: str, results: Path,
@@ -122,7 +110,8 @@ def run_detail(spec: ReportSpec, cell: Cell, condition: str, results: Path,
         return False
     say(f"run {condition} detail: {spec.seeds} seeds x {spec.steps} steps, with statistics")
     path_seed = spec.detail.trajectory_seed
-    with _timed() as cost, make_executor(workers if workers and workers > 1 else None) as ex:
+    wall = time.perf_counter()
+    with make_executor(workers if workers and workers > 1 else None) as ex:
         futures = [ex.submit(detail_run, cell.scenario, cell.sets, seed, spec.steps,
                              spec.detail, seed == path_seed) for seed in seeds_of(spec)]
         runs = [f.result() for f in futures]
@@ -136,16 +125,20 @@ def run_detail(spec: ReportSpec, cell: Cell, condition: str, results: Path,
         np.savez_compressed(f, poses=poses["poses"], start=poses["start"],
                             seed=path_seed, steps=runs_path["steps"],
                             stop_reason=runs_path["stop_reason"])
+    extra = [] if any(r is runs_path for r in runs) else [runs_path]
+    cpu = sum(r.pop("cpu_seconds") for r in (*runs, *extra))
     for r in runs:
         r.pop("path", None)
     _write_json(meta, {**settings, "id": f"{condition}.detail", "cell": cell.id,
-                       "runs": runs, **cost})
+                       "runs": runs, **_cost(wall, cpu)})
     return True
 
 
 def detail_run(scenario: str, sets: tuple[str, ...], seed: int, steps: int, detail: Detail,
                keep_path: bool) -> dict[str, Any]:
-    """One run with the statistics observer (and the path recorder); plain data back."""
+    """One run with the statistics observer (and the path recorder); plain data back,
+    with the CPU seconds it took in the process that ran it."""
+    cpu = time.process_time()
     sc = load_scenario(scenario, [*sets, f"scenario.seed={seed}"])
     stats = SelectionStats(detail.battery_bins, detail.behaviour, detail.rival)
     observers: list[object] = [stats]
@@ -155,7 +148,7 @@ def detail_run(scenario: str, sets: tuple[str, ...], seed: int, steps: int, deta
     result = run_scenario(sc, observers, max_steps=steps)
     out: dict[str, Any] = {"seed": seed, "steps": result.steps,
                            "stop_reason": result.stop_reason, "error": result.error,
-                           "stats": stats.to_dict()}
+                           "stats": stats.to_dict(), "cpu_seconds": time.process_time() - cpu}
     if path is not None:
         out["path"] = {"poses": path.poses, "start": np.asarray(path.start, dtype=float)}
     return out

@@ -50,6 +50,10 @@ class SweepResult:
     rows: list[Row]
     stopped: str | None = None  # None, "interrupted" or "terminated"
     resumed: int = 0  # rows taken from the results file of an earlier, stopped sweep
+    #: CPU seconds of the runs done by this call (each measured in the process that ran
+    #: it: a pool's workers are not this process's children to ``getrusage``, they are
+    #: the forkserver's); not in the rows, which must be the same on every executor
+    cpu_seconds: float = 0.0
 
     @property
     def finished(self) -> list[Row]:
@@ -66,6 +70,13 @@ class SweepResult:
 def one_run(scenario: Scenario) -> dict[str, Any]:
     """A single run, in whatever process the executor picked (no rerun logging)."""
     return run_scenario(scenario).to_dict()
+
+
+def _timed_run(scenario: Scenario) -> tuple[dict[str, Any], float]:
+    """:func:`one_run` and the CPU seconds it took in the process that ran it."""
+    cpu = time.process_time()
+    result = one_run(scenario)
+    return result, time.process_time() - cpu
 
 
 def run_sweep(sweep: Sweep, *, out: str | Path | None = None, resume: bool = False,
@@ -90,6 +101,7 @@ def run_sweep(sweep: Sweep, *, out: str | Path | None = None, resume: bool = Fal
                 on_row(row)
     saver = _Saver(None if out is None else Path(out), jobs, rows, sweep.keys)
     stopped = None
+    cpu = [0.0]
 
     def settled(i: int) -> None:
         saver.maybe()
@@ -98,21 +110,23 @@ def run_sweep(sweep: Sweep, *, out: str | Path | None = None, resume: bool = Fal
 
     try:  # leaving the executor by an exception cancels what is queued, kills the workers
         with make_executor(workers, dask, lost_after=dask_timeout) as ex:
-            _collect(ex, jobs, rows, settled)
+            _collect(ex, jobs, rows, settled, cpu)
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: keep what is done
         stopped = "terminated" if isinstance(exc, Terminated) else "interrupted"
     done = _materialise(jobs, rows)
     if out is not None:
         write_results(out, done, sweep.keys)
-    return SweepResult(sweep, done, stopped, resumed)
+    return SweepResult(sweep, done, stopped, resumed, round(cpu[0], 3))
 
 
 def _collect(ex: cf.Executor, jobs: list[Job], rows: list[Row | None],
-             settled: Callable[[int], None]) -> None:
-    """Fill ``rows`` (in job order) as runs finish; a run stopped by a signal stops the
-    sweep (raises KeyboardInterrupt or Terminated) with the rows so far kept."""
+             settled: Callable[[int], None], cpu: list[float]) -> None:
+    """Fill ``rows`` (in job order) as runs finish, adding their CPU seconds to
+    ``cpu[0]``; a run stopped by a signal stops the sweep (raises KeyboardInterrupt or
+    Terminated) with the rows so far kept."""
     def settle(i: int, future: cf.Future) -> None:
-        rows[i] = _row(jobs[i], future)
+        rows[i], seconds = _row(jobs[i], future)
+        cpu[0] += seconds
         settled(i)
         reason = rows[i].get("stop_reason")
         if reason == "terminated":
@@ -123,20 +137,20 @@ def _collect(ex: cf.Executor, jobs: list[Job], rows: list[Row | None],
     todo = [i for i, row in enumerate(rows) if row is None]
     if isinstance(ex, InlineExecutor):  # it runs at submit: one at a time, to stop between
         for i in todo:
-            settle(i, ex.submit(one_run, jobs[i].scenario))
+            settle(i, ex.submit(_timed_run, jobs[i].scenario))
         return
-    futures = {ex.submit(one_run, jobs[i].scenario): i for i in todo}
+    futures = {ex.submit(_timed_run, jobs[i].scenario): i for i in todo}
     for future in cf.as_completed(futures):
         settle(futures[future], future)
 
 
-def _row(job: Job, future: cf.Future) -> Row:
-    """A run's row; a run whose worker failed is a failed run."""
+def _row(job: Job, future: cf.Future) -> tuple[Row, float]:
+    """A run's row and CPU seconds; a run whose worker failed is a failed run."""
     try:
-        result = future.result()
+        result, seconds = future.result()
     except Exception as exc:
-        result = {"stop_reason": "error", "error": f"{type(exc).__name__}: {exc}"}
-    return flat_row(job.params, job.seed, result)
+        result, seconds = {"stop_reason": "error", "error": f"{type(exc).__name__}: {exc}"}, 0.0
+    return flat_row(job.params, job.seed, result), seconds
 
 
 def _materialise(jobs: list[Job], rows: list[Row | None]) -> list[Row]:
