@@ -25,6 +25,7 @@ import contextlib
 import os
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -33,8 +34,11 @@ from cambrain.core.executors import make_executor
 from cambrain.evolution.ga import evaluate_population
 from cambrain.plugins.codi.tasks import AvoidObstacle
 
+#: the shipped avoider's task (its file's ``made``), in its training room (round 4)
 SHIPPED = {"starts": 6, "steps": 400, "noise_translation": 0.1, "noise_rotation": 0.05,
-           "mirror": True, "coding": "bernoulli"}
+           "mirror": True, "coding": "bernoulli",
+           "scenario": str(Path(__file__).resolve().parents[1] / "arenas" / "training"
+                           / "passages.toml")}
 
 
 class ChunkByChunk:
