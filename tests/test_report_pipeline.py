@@ -192,6 +192,10 @@ def test_a_spec_with_a_bad_sensitivity_parameter_is_refused(tmp_path, capsys):
     assert "rho" in capsys.readouterr().err
 
 
+#: going straight alone, besides recharging (as reports/results.toml's [alone] tables)
+ALONE = ("'behaviors={recharging_battery={kind=\"recharge\","
+         "preconditions=[\"in_recharge_area\"]},going_straight={kind=\"go_straight\"}}'")
+
 SENSITIVITY_SPEC = """
 [defaults]
 seeds = 2
@@ -211,6 +215,10 @@ evolved = []
 
 [arbiters]
 masm = []
+random = ["arbiter.kind=random"]
+
+[alone.going_straight]
+set = [{alone}, "arbiter.kind=priority"]
 
 [sensitivity]
 conditions = ["full", "short"]
@@ -227,7 +235,7 @@ battery_bins = 4
 def sensitivity_report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("sensitivity")
     spec_file = tmp / "results.toml"
-    spec_file.write_text(SENSITIVITY_SPEC.format(root=ROOT))
+    spec_file.write_text(SENSITIVITY_SPEC.format(root=ROOT, alone=ALONE))
     spec = load_spec(spec_file)
     run_cells(spec, tmp / "results", say=lambda _: None)
     return spec, tmp / "results", build_report(spec, tmp / "results", tmp / "results.md",
@@ -275,3 +283,19 @@ def test_the_shipped_spec_loads_and_every_cell_is_a_valid_scenario():
         load_scenario(ROOT / cell.scenario, list(cell.sets))
     for key, _, _ in spec.detail_keys():
         assert spec.detail_cell(key) in {c.id for c in spec.cells}
+
+
+def test_modules_alone_are_run_and_judged_against_masm(sensitivity_report):
+    _, results, text = sensitivity_report
+    for cond, label in (("full", "full battery"), ("short", "short battery")):
+        rows = read_rows(results / f"{cond}.alone.going_straight.csv")
+        alive = sum(r["stop_reason"] == "max_steps" for r in rows)
+        line = next(x for x in text.splitlines()
+                    if x.startswith(f"| {label} | going_straight alone |"))
+        assert f"| {alive}/2 " in line
+        assert f"results/alone-{cond}.png" in text
+    # two seeds cannot tell MASM from either rival: the target row says so, and "missed"
+    row = next(x for x in text.splitlines() if x.startswith(
+        "| *target*: MASM outlives each module alone and random (full) |"))
+    assert "outlives 0 of 2 (not distinguishable from random, going_straight alone)" in row
+    assert row.endswith("| missed |")
