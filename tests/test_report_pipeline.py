@@ -185,11 +185,16 @@ def test_report_build_without_results_is_one_clear_error(tmp_path, capsys):
     assert "no such folder" in err and "cambrain report run" in err
 
 
-def test_a_spec_with_a_bad_sensitivity_parameter_is_refused(tmp_path, capsys):
+@pytest.mark.parametrize("table, said", [
+    ("params = { rho = 1.0 }", "rho"),
+    ('conditions = ["simple", "nowhere"]', "'nowhere' is not one of the conditions"),
+    ("conditions = 5", "sensitivity.conditions must be a list of condition names, got 5"),
+])
+def test_a_spec_with_a_bad_sensitivity_table_is_refused(tmp_path, capsys, table, said):
     bad = tmp_path / "bad.toml"
-    bad.write_text(SPEC.format(root=ROOT) + '\n[sensitivity]\nparams = { rho = 1.0 }\n')
+    bad.write_text(SPEC.format(root=ROOT) + f"\n[sensitivity]\n{table}\n")
     assert main(["report", "run", "--spec", str(bad)]) == 2
-    assert "rho" in capsys.readouterr().err
+    assert said in capsys.readouterr().err
 
 
 #: going straight alone, besides recharging (as reports/results.toml's [alone] tables)

@@ -158,6 +158,9 @@ def load_spec(path: str | Path = SPEC, seeds: int | None = None,
     sens_conds = sens.get("conditions", [sens.get("condition", next(iter(cond_sets)))])
     if isinstance(sens_conds, str):
         sens_conds = [sens_conds]
+    if not isinstance(sens_conds, list):
+        raise CambrainError(f"{path}: sensitivity.conditions must be a list of condition "
+                            f"names, got {sens_conds!r}")
     for sens_cond in sens_conds:
         if sens_cond not in cond_sets:
             raise CambrainError(f"{path}: sensitivity.conditions: '{sens_cond}' is not one "
