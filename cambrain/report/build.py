@@ -453,6 +453,9 @@ def _cost_section(spec: ReportSpec, res: Results, md: _Markdown) -> None:
         if c is None:
             unmeasured += 1
             cells = "not measured | -"
+        elif m.get("untimed_runs"):  # resumed rows: their CPU time was not measured
+            cpu += c
+            cells = f"{c:,.1f} + {m['untimed_runs']} resumed runs, not timed | -"
         else:
             cpu += c
             cells = f"{c:,.1f} | {1000 * c / k if k else float('nan'):.2f}"

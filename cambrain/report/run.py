@@ -72,11 +72,11 @@ def run_cells(spec: ReportSpec, results: Path, workers: int | None = None,
             continue
         say(f"run {cell.id}: {spec.seeds} seeds x {spec.steps} steps")
         wall = time.perf_counter()
-        rows, cpu = sweep_cell(cell.scenario, cell.sets, seeds_of(spec), spec.steps,
-                               results / f"{cell.id}.csv", workers)
+        rows, cpu, resumed = sweep_cell(cell.scenario, cell.sets, seeds_of(spec),
+                                        spec.steps, results / f"{cell.id}.csv", workers)
         _write_json(meta, {**settings, "id": cell.id, "group": cell.group,
                            "labels": dict(cell.labels), "runs": len(rows),
-                           **_cost(wall, cpu)})
+                           **_cost(wall, cpu), "untimed_runs": resumed})
         ran += 1
     for key, _, _ in spec.detail_keys():
         cell_id = spec.detail_cell(key)
@@ -93,7 +93,8 @@ def _cost(wall_start: float, cpu: float) -> dict[str, float]:
     """A result file's cost: wall seconds since ``wall_start``; ``run_cpu_seconds``, the
     runs' own CPU time summed (``getrusage`` of this process and its children would miss
     a pool's workers, which are the forkserver's children; files from before this was
-    measured have a ``cpu_seconds`` that is not the runs' and is not shown)."""
+    measured have a ``cpu_seconds`` that is not the runs' and is not shown). A cell's
+    ``untimed_runs`` are rows resumed from an interrupted run, not in either figure."""
     return {"wall_seconds": round(time.perf_counter() - wall_start, 3),
             "run_cpu_seconds": round(cpu, 3)}
 
