@@ -86,6 +86,8 @@ def test_the_survival_table_says_what_the_rows_say(report):
         assert cells[6].startswith(f"{alive}/3 ")
         if deaths >= 2:  # the median is the second death
             assert cells[5].startswith(f"{sorted(r['steps'] for r in rows)[1]:,}")
+        rates = sorted(1000 * r["recharges"] / r["steps"] for r in rows)
+        assert cells[7].startswith(f"{rates[1]:.2f} (")  # the median of three runs
 
 
 def test_the_cost_is_the_runs_own_cpu_time(report):

@@ -81,15 +81,24 @@ def alive_text(s: Survival) -> str:
     return f"{s.alive_at_end}/{s.n} ({100 * s.alive_share:.0f} %, {100 * lo:.0f}-{100 * hi:.0f})"
 
 
+def rate_text(s: Survival) -> str:
+    """Median (interquartile range) of the runs' charging visits per 1,000 steps."""
+    if not len(s.recharge_rates):
+        return "-"
+    q1, med, q3 = np.percentile(s.recharge_rates, [25, 50, 75])
+    return f"{med:.2f} ({q1:.2f}-{q3:.2f})"
+
+
 def survival_row(label: list[str], s: Survival | None) -> str:
     if s is None:
-        return "| " + " | ".join(label) + " | not run | | | |"
+        return "| " + " | ".join(label) + " | not run | | | | |"
     errors = f" ({s.errors} failed)" if s.errors else ""
     return ("| " + " | ".join(label) + f" | {s.n}{errors} | {s.deaths} | {median_text(s)} | "
-            f"{alive_text(s)} |")
+            f"{alive_text(s)} | {rate_text(s)} |")
 
 
-SURVIVAL_COLUMNS = ["runs", "deaths", "median steps (95 % CI)", "alive at the end (95 % CI)"]
+SURVIVAL_COLUMNS = ["runs", "deaths", "median steps (95 % CI)", "alive at the end (95 % CI)",
+                    "recharges per 1,000 steps, median (IQR)"]
 
 
 def survival_head(*labels: str) -> str:
@@ -114,7 +123,10 @@ def build_report(spec: ReportSpec, folder: Path, out: Path,
            "*censored* there (alive, not a death). Curves are Kaplan-Meier estimates with "
            "95 % log-log bands; medians have Brookmeyer-Crowley 95 % intervals "
            "(\"not reached\": the curve or its band stays above one half); shares alive "
-           "have Wilson 95 % intervals.")
+           "have Wilson 95 % intervals. *Recharges per 1,000 steps* is each run's visits "
+           "that charged (`recharges`) per 1,000 steps it lived, median and interquartile "
+           "range over the runs: where every run lives to the budget, survival cannot tell "
+           "controllers apart and this can.")
     _survival_section(spec, res, md, pictures)
     _alone_section(spec, res, md, pictures)
     curves = _goal_section(spec, res, md, pictures)

@@ -29,6 +29,9 @@ class Survival:
     alive_at_end: int  # runs that reached max_steps
     max_steps: int
     km: KaplanMeier
+    #: each run's visits that charged per 1,000 steps lived: where survival saturates (every
+    #: run lives to the budget) this still tells controllers apart
+    recharge_rates: np.ndarray = attrs.field(factory=lambda: np.zeros(0))
 
     @property
     def alive_share(self) -> float:
@@ -48,8 +51,10 @@ def survival(rows: Sequence[Mapping[str, Any]], max_steps: int) -> Survival:
     durations = [float(r["steps"]) for r in ok]
     died = [r["stop_reason"] == "battery_empty" for r in ok]
     alive = sum(r["stop_reason"] == "max_steps" for r in ok)
+    rates = np.array([1000.0 * float(r.get("recharges") or 0) / float(r["steps"])
+                      for r in ok if float(r["steps"]) > 0])
     return Survival(len(ok), len(done) - len(ok), sum(died), alive, max_steps,
-                    kaplan_meier(durations, died))
+                    kaplan_meier(durations, died), rates)
 
 
 @attrs.frozen(eq=False)
