@@ -333,7 +333,7 @@ def _agreement_section(spec: ReportSpec, res: Results, md: _Markdown,
         if s is None:
             continue
         got = round(100 * s.alive_share)
-        gap = "" if got >= need else f", missed by {need - got} points"
+        gap = "" if got >= need else f" by {need - got} points"
         lines.append(f"| *target*: alive at {spec.steps:,}, {cond}, MASM + evolved | "
                      f">= {need} of 100 | {alive_text(s)} | "
                      f"{'met' if got >= need else 'missed'}{gap} |")
