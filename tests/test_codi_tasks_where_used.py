@@ -34,10 +34,11 @@ def _apart(path, others) -> None:
 def test_training_and_validation_arenas_are_not_evaluation_arenas():
     assert len(TRAINING) >= 2 and len(VALIDATION) >= 2 and len(EVALUATION) == 5
     evaluation = [load_scenario(p).arena for p in EVALUATION]
+    training = [load_scenario(p).arena for p in TRAINING]
     for path in [*TRAINING, *VALIDATION]:
         _apart(path, evaluation)
     for path in VALIDATION:  # the arenas that chose among candidates were not trained in
-        _apart(path, [load_scenario(p).arena for p in TRAINING])
+        _apart(path, training)
 
 
 @pytest.mark.parametrize("name", ["avoid_obstacle", "follow_light"])

@@ -428,20 +428,14 @@ def _knife_edge(spec: ReportSpec, res: Results,
     base = res.survival(spec.survival_id(condition))
     if base is None or not spec.sensitivity:
         return None
-    falls = []
-    for param in spec.sensitivity:
-        for f in spec.factors:
-            if f == 1.0:
-                continue
-            s = res.survival(spec.sensitivity_id(condition, param, f))
-            if s is not None and s.alive_ci[1] < base.alive_ci[0]:
-                falls.append(f"{param} x{f:g}: {s.alive_at_end}/{s.n}")
+    cells = {(p, f): res.survival(spec.sensitivity_id(condition, p, f))
+             for p in spec.sensitivity for f in spec.factors}  # x1 is the base cell
+    falls = [f"{p} x{f:g}: {s.alive_at_end}/{s.n}" for (p, f), s in cells.items()
+             if f != 1.0 and s is not None and s.alive_ci[1] < base.alive_ci[0]]
     text = (f"x1: {base.alive_at_end}/{base.n} alive; significantly fewer at "
             + ", ".join(falls)) if falls else f"x1: {base.alive_at_end}/{base.n} alive; " \
         "no factor significantly worse"
-    cells = [res.survival(spec.sensitivity_id(condition, p, f))
-             for p in spec.sensitivity for f in spec.factors]
-    if not falls and all(s is None or s.alive_at_end == s.n for s in cells):
+    if not falls and all(s is None or s.alive_at_end == s.n for s in cells.values()):
         return None, text + " (a ceiling: every run lived, so this condition cannot show a fall)"
     if base.alive_at_end == 0:
         return None, text + " (a floor: no run lived at x1, so no fall can show)"
@@ -465,12 +459,11 @@ def _cost_section(spec: ReportSpec, res: Results, md: _Markdown) -> None:
         if c is None:
             unmeasured += 1
             cells = "not measured | -"
-        elif m.get("untimed_runs"):  # resumed rows: their CPU time was not measured
-            cpu += c
-            cells = f"{c:,.1f} + {m['untimed_runs']} resumed runs, not timed | -"
         else:
             cpu += c
-            cells = f"{c:,.1f} | {1000 * c / k if k else float('nan'):.2f}"
+            cells = (f"{c:,.1f} + {m['untimed_runs']} resumed runs, not timed | -"
+                     if m.get("untimed_runs")  # resumed rows: their CPU time is not known
+                     else f"{c:,.1f} | {1000 * c / k if k else float('nan'):.2f}")
         lines.append(f"| `{m['id']}` | {n} | {k:,} | {w:,.0f} | {cells} |")
     md.add("## Cost")
     text = (f"{len(metas)} result files, {runs:,.0f} runs, {steps:,.0f} steps, {wall:,.0f} "

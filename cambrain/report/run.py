@@ -116,9 +116,11 @@ def run_detail(spec: ReportSpec, cell: Cell, condition: str, results: Path,
         futures = [ex.submit(detail_run, cell.scenario, cell.sets, seed, spec.steps,
                              spec.detail, seed == path_seed) for seed in seeds_of(spec)]
         runs = [f.result() for f in futures]
-    if path_seed not in seeds_of(spec):  # the trajectory seed is outside the sweep's
+    extra = []  # a run beside the sweep's: the trajectory seed is outside them
+    if path_seed not in seeds_of(spec):
         runs_path = detail_run(cell.scenario, cell.sets, path_seed, spec.steps, spec.detail,
                                True)
+        extra.append(runs_path)
     else:
         runs_path = next(r for r in runs if r["seed"] == path_seed)
     poses = runs_path.pop("path")
@@ -126,7 +128,6 @@ def run_detail(spec: ReportSpec, cell: Cell, condition: str, results: Path,
         np.savez_compressed(f, poses=poses["poses"], start=poses["start"],
                             seed=path_seed, steps=runs_path["steps"],
                             stop_reason=runs_path["stop_reason"])
-    extra = [] if any(r is runs_path for r in runs) else [runs_path]
     cpu = sum(r.pop("cpu_seconds") for r in (*runs, *extra))
     for r in runs:
         r.pop("path", None)
