@@ -68,6 +68,8 @@ class Controller:
         """Clear signals, accumulators and rate-coding phases; ``rng`` drives Bernoulli coding."""
         self.network.reset()
         self._phase = np.zeros((self.population, len(self.io.inputs)))
+        self._phase_one = self._phase[0] if self.population else None  # act_one's, in place
+        self._uniforms = np.empty((self.io.steps_per_action, len(self.io.inputs)))
         self._rng = rng
         self.last_counts[:] = 0
 
@@ -91,10 +93,11 @@ class Controller:
                 or not hasattr(net, "one_step_ready") or not net.one_step_ready(steps)):
             return tuple(self._act_stimulus(stimulus[perm][None, :])[0].tolist())
         uniforms = None
-        if io.coding == "bernoulli":  # spike_trains draws (steps, 1, n): the same numbers
-            uniforms = self._rng.random((steps, 1, len(perm))).reshape(steps, len(perm))
+        if io.coding == "bernoulli":  # spike_trains draws (steps, 1, n): the same numbers,
+            uniforms = self._uniforms  # drawn in place (the kernel only reads them)
+            self._rng.random(out=uniforms)
         counts = np.empty(net.n_outputs, np.int64)
-        net.coded_step(stimulus, perm, io.input_rate, self._phase[0], steps, counts, uniforms)
+        net.coded_step(stimulus, perm, io.input_rate, self._phase_one, steps, counts, uniforms)
         self.last_counts = counts[None, :]
         full = io.rate_full
         left, right = counts.tolist()

@@ -86,7 +86,8 @@ class KheperaBackend:
             raise ValueError("commands must be finite")
         noise = stream.next()
         limit = batch.max_speed
-        gain_left, gain_right = noise.wheel_mult[0].tolist()
+        wheels, k = noise.block.wheel_mult, noise.k
+        gain_left, gain_right = wheels.item(k, 0, 0), wheels.item(k, 0, 1)
         wheel_left = min(max(left, -limit), limit) * gain_left  # == the batch's np.minimum
         wheel_right = min(max(right, -limit), limit) * gain_right
         x, y, heading, collided = batch.physics.step_one(wheel_left, wheel_right)
@@ -94,12 +95,13 @@ class KheperaBackend:
         pose = self._pose
         pose[0, 0], pose[0, 1], pose[0, 2] = x, y, heading
         ir, light, lamp_distance = batch.sensing.read(pose, noise)
-        inside = self._recharge is not None and self._recharge.contains(x, y)
+        recharge = self._recharge
+        inside = recharge is not None and recharge.contains(x, y)
         recharged = self.battery.step(stopped(left, right), inside)
         return self._make_percept(
             ir[0], light[0], x, y, (heading + math.pi) % (2.0 * math.pi) - math.pi,
-            collided, min(lamp_distance[0].item(), NO_LAMP_DISTANCE), wheel_left,
-            wheel_right, batch.time, recharged)
+            collided, min(lamp_distance.item(0), NO_LAMP_DISTANCE), wheel_left,
+            wheel_right, batch.time, recharged, inside)
 
     @property
     def alive(self) -> bool:
@@ -116,7 +118,10 @@ class KheperaBackend:
 
     def _make_percept(self, ir: np.ndarray, light: np.ndarray, x: float, y: float,
                       heading: float, collided: bool, distance_to_light: float,
-                      left: float, right: float, time: float, recharged: float) -> Percept:
+                      left: float, right: float, time: float, recharged: float,
+                      in_recharge: bool | None = None) -> Percept:
+        """``in_recharge``: whether the robot is in the recharge region, when the caller
+        knows it already."""
         info = {
             "collided": 1.0 if collided else 0.0,
             "distance_to_light": distance_to_light,
@@ -124,9 +129,12 @@ class KheperaBackend:
             "speed_left": left,
             "speed_right": right,
         }
+        recharge = self._recharge if in_recharge is not None else None
         for key, (_, shape) in zip(self._region_keys, self._regions, strict=True):
-            info[key] = 1.0 if shape.contains(x, y) else 0.0
-        ir.flags.writeable = light.flags.writeable = False  # fresh: no read-only view needed
+            inside = in_recharge if shape is recharge else shape.contains(x, y)
+            info[key] = 1.0 if inside else 0.0
+        ir.setflags(write=False)  # fresh arrays: no read-only view needed
+        light.setflags(write=False)
         return Percept.trusted({"ir": ir, "light": light}, self.battery.level,
                                self._battery_max, info, Pose(x, y, heading), time)
 

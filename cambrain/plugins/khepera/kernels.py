@@ -185,18 +185,20 @@ def sense(poses: np.ndarray, grid: np.ndarray, seg_ptr: np.ndarray, seg_idx: np.
           rays: np.ndarray, per_sensor: int, knots: np.ndarray, values: np.ndarray,
           lamps: np.ndarray, sensors: np.ndarray, light_start: float, light_floor: float,
           ir_mult: np.ndarray, ir_background: np.ndarray, light_mult: np.ndarray,
-          ir: np.ndarray, light: np.ndarray, nearest: np.ndarray) -> None:
+          k: int, ir: np.ndarray, light: np.ndarray, nearest: np.ndarray) -> None:
     """Everything :meth:`.sensing.NumpySensing.read` does, in one call: :func:`ir_table`,
     :func:`light_law` and the noisy counts into ``ir``, ``light`` [N, S] (int64) and the
-    nearest lamp's distance into ``nearest`` [N]. A robot that senses nothing gets the
-    counts of a raw 0 (IR) or ``light_start`` (light): what the noise row's blank counts
-    are, by the same formulas."""
+    nearest lamp's distance into ``nearest`` [N], with the noise of step ``k`` of a
+    :class:`.noise.NoiseBlock`'s fields [steps, N, S] (sliced here: three views a step
+    cost a one-robot read more than this call's arguments). A robot that senses nothing
+    gets the counts of a raw 0 (IR) or ``light_start`` (light): what the noise row's
+    blank counts are, by the same formulas."""
     raw = np.empty(ir.shape)
     if not ir_table(poses, grid, seg_ptr, seg_idx, circ_ptr, circ_idx, seg, circ, rays,
                     per_sensor, knots, values, raw):
         raw[:] = 0.0
-    ir_counts(raw, ir_mult, ir_background, ir)
+    ir_counts(raw, ir_mult[k], ir_background[k], ir)
     raw = np.empty(light.shape)
     if not light_law(poses, lamps, sensors, light_start, light_floor, raw, nearest):
         raw[:] = light_start
-    light_counts(raw, light_mult, light_floor, light_start, light)
+    light_counts(raw, light_mult[k], light_floor, light_start, light)

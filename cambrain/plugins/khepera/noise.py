@@ -65,7 +65,7 @@ class _AtStep:
         self.name = name
 
     def __get__(self, row: NoiseRow, owner: type | None = None) -> np.ndarray:
-        return getattr(row._block, self.name)[row._k]
+        return getattr(row.block, self.name)[row.k]
 
 
 class NoiseRow:
@@ -73,10 +73,10 @@ class NoiseRow:
     sliced when read (a stream hands out a row every step, and most steps read only some
     fields: making six slices for each row cost a one-robot step about 4 us)."""
 
-    __slots__ = ("_block", "_k")
+    __slots__ = ("block", "k")
 
     def __init__(self, block: NoiseBlock, k: int) -> None:
-        self._block, self._k = block, k
+        self.block, self.k = block, k  # compiled readers take the block and the step
 
     ir_mult = _AtStep()  # [N, 8]
     ir_background = _AtStep()  # [N, 8]
@@ -85,17 +85,17 @@ class NoiseRow:
 
     def blank_ir(self) -> np.ndarray:
         """IR counts of robots whose rays all miss (a fresh array)."""
-        blank = self._block.ir_blank
+        blank = self.block.ir_blank
         if blank is None:
             return ir_counts(np.zeros_like(self.ir_mult), self.ir_mult, self.ir_background)
-        return blank[self._k].copy()
+        return blank[self.k].copy()
 
     def blank_light(self) -> np.ndarray:
         """Light counts of robots out of reach of every lamp (a fresh array)."""
-        blank = self._block.light_blank
+        blank = self.block.light_blank
         if blank is None:
             return light_counts(np.full_like(self.light_mult, LIGHT_START), self.light_mult)
-        return blank[self._k].copy()
+        return blank[self.k].copy()
 
 
 class NoiseStream:

@@ -148,6 +148,11 @@ class Sensing(NumpySensing):
         self._sensor_rows = np.concatenate(self._sensor, axis=1)
         self._lamp_rows = np.stack([self._lamp_x, self._lamp_y, self._reach,
                                     self._drop_per_mm, self._lit_reach], axis=1)
+        # kernels.sense's arguments between the poses and the noise, gathered once
+        self._sense_args = (self._grid, *self._seg_lists, *self._circ_lists, self._seg,
+                            self._circ, self._ray_rows, RAYS_PER_SENSOR, KHEPERA_KNOTS_MM,
+                            KHEPERA_VALUES, self._lamp_rows, self._sensor_rows, LIGHT_START,
+                            LIGHT_FLOOR)
 
     def _kernels(self, n: int) -> bool:
         """Whether this read of ``n`` robots runs the kernels (see the class docstring)."""
@@ -198,12 +203,10 @@ class Sensing(NumpySensing):
         if self.response is khepera_response:  # one call for all of it
             ir, light = np.empty(shape, np.int64), np.empty(shape, np.int64)
             lamp_distance = np.empty(shape[0])
-            kernels.sense(np.ascontiguousarray(poses, float), self._grid, *self._seg_lists,
-                          *self._circ_lists, self._seg, self._circ, self._ray_rows,
-                          RAYS_PER_SENSOR, KHEPERA_KNOTS_MM, KHEPERA_VALUES,
-                          self._lamp_rows, self._sensor_rows, LIGHT_START, LIGHT_FLOOR,
-                          noise.ir_mult, noise.ir_background, noise.light_mult, ir, light,
-                          lamp_distance)
+            block = noise.block
+            kernels.sense(np.ascontiguousarray(poses, float), *self._sense_args,
+                          block.ir_mult, block.ir_background, block.light_mult, noise.k,
+                          ir, light, lamp_distance)
             return ir, light, lamp_distance
         raw = self.ir_raw(poses)
         if raw is None:

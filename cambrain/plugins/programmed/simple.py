@@ -69,6 +69,9 @@ class GoStraight:
 
     speed: float = attrs.field(default=60.0, converter=number,
                                validator=schema_validator(GoStraightParams))
+    # commands are immutable: the same one serves every step at this speed
+    _command: MotorCommand | None = attrs.field(default=None, init=False, repr=False,
+                                                eq=False)
 
     def bind(self, context: BuildContext) -> None:
         context.check_speeds(self, "speed")
@@ -77,4 +80,7 @@ class GoStraight:
         pass
 
     def act(self, percept: Percept) -> MotorCommand:
-        return MotorCommand(self.speed, self.speed)
+        command = self._command
+        if command is None or command.left != self.speed:
+            command = self._command = MotorCommand(self.speed, self.speed)
+        return command
