@@ -114,11 +114,15 @@ def crossover() -> None:
             print(f"{space} P={population}: compiled {line[0]:.1f} us, fused {line[1]:.1f} us")
 
 
-def control_step_work(name: str, one: bool):
-    """A run's control step of a shipped module (its own coding and steps per action) on
-    changing readings: ``Controller.act_one`` (what a scenario's CoDi behaviour calls) or
-    the array path ``Controller.act`` for a population of 1 (its reference)."""
+def control_step_work(name: str, how: str):
+    """A run's control step of a shipped module (its own coding and steps per action, run
+    mirrored as the shipped scenarios run it) on changing readings: ``how`` is "reading",
+    ``Controller.act_reading`` (what a scenario's CoDi behaviour calls); "steps", the same
+    work in three calls (``stimulus_one``, ``Mirror.flipped_one``, ``act_one``: what the
+    behaviour called before); or "array", ``Mirror.act`` on the array path
+    (``Controller.act`` for a population of 1: the reference)."""
     from cambrain.plugins.codi.controller import Controller
+    from cambrain.plugins.codi.mirror import Mirror
     from cambrain.plugins.khepera.spec import khepera_spec
 
     module = load_shipped(name)
@@ -126,19 +130,23 @@ def control_step_work(name: str, one: bool):
     ctl = Controller(grow_module(module), threshold=module.threshold, max_speed=80.0,
                      reading=reading)
     ctl.reset(np.random.default_rng(0))
+    mirror = Mirror(reading.poses)
     rng = np.random.default_rng(1)
     rows = rng.integers(int(reading.low), int(reading.high) + 1, (64, 8))
-    perm = np.arange(8)
+    identity = np.arange(8)
     cells = math.prod(module.space) * module.io.steps_per_action
     state = {"k": 0}
 
     def work() -> float:
         values = rows[state["k"] % 64]
         state["k"] += 1
-        if one:
-            ctl.act_one(ctl.stimulus_one(values), perm)
+        if how == "reading":
+            ctl.act_reading(values, identity, mirror)
+        elif how == "steps":
+            stimulus = ctl.stimulus_one(values)
+            ctl.act_one(stimulus, mirror.perm if mirror.flipped_one(stimulus) else identity)
         else:
-            ctl.act(values[None, :])
+            mirror.act(ctl, values[None, :])
         return float(cells)
 
     return work
@@ -148,16 +156,18 @@ def control_steps(rounds: int, budget: float) -> str:
     rows = []
     for name in ("avoid_obstacle", "follow_light"):
         module = load_shipped(name)
-        res = interleave({"one": control_step_work(name, True),
-                          "array": control_step_work(name, False)}, rounds, budget)
-        c = res["one"]
-        rows.append([f"shipped `{name}` ({module.io.coding} coding), "
+        res = interleave({how: control_step_work(name, how)
+                          for how in ("reading", "steps", "array")}, rounds, budget)
+        c = res["reading"]
+        rows.append([f"shipped `{name}` ({module.io.coding} coding, mirrored), "
                      f"{module.io.steps_per_action} steps", span(c.cpu_rates, num),
-                     span(c.wall_rates, num), num(res["array"].cpu),
+                     span(c.wall_rates, num), num(res["steps"].cpu), num(res["array"].cpu),
+                     span(ratios(c, res["steps"]), ratio),
                      span(ratios(c, res["array"]), ratio), f"{c.cpu / CAM8:.2f}"])
-    return table(["a run's control step, one module", "`act_one`, per CPU-s", "per wall-s",
-                  "`act` (array path), per CPU-s", "x array path (per round)", "x CAM-8"],
-                 rows)
+    return table(["a run's control step, one module", "`act_reading`, per CPU-s",
+                  "per wall-s", "in three calls (before), per CPU-s",
+                  "array path, per CPU-s", "x three calls (per round)",
+                  "x array path (per round)", "x CAM-8"], rows)
 
 
 def report(quick: bool = False) -> str:

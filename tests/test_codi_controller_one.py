@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from cambrain.plugins.codi import Controller, load_shipped
 from cambrain.plugins.codi.growth import grow
-from cambrain.plugins.codi.mirror import mirror_permutation
+from cambrain.plugins.codi.mirror import Mirror, mirror_permutation
 from cambrain.plugins.khepera.spec import khepera_spec
 
 SPEC = khepera_spec()
@@ -90,3 +90,66 @@ def test_act_one_after_a_reset_uses_the_new_state():
         assert np.array_equal(fast.network._code, ref.network._code)
         assert np.array_equal(fast.network._acc, ref.network._acc)
     assert ref.network._code.any()  # signals ran through the module
+
+
+@settings(max_examples=30, deadline=None)
+@given(readings, st.booleans(), st.sampled_from([("avoid_obstacle", "ir"),
+                                                 ("follow_light", "light")]),
+       st.sampled_from(["deterministic", "bernoulli"]))
+def test_act_reading_equals_stimulus_mirror_test_and_act_one(rows, mirrored, which, coding):
+    """The behaviour's one call (stimulus, the mirror's side test, coding, signalling) and
+    the same steps taken one by one: the same speeds, counts, phases, CA state and rng."""
+    fast, ref = pair(*which, coding)
+    spec = SPEC.reading(which[1])
+    mirror = Mirror(spec.poses) if mirrored else None
+    identity = np.arange(8)
+    for k, row in enumerate(rows):
+        if k == len(rows) // 2:  # a new top speed is taken up at the next step
+            fast.max_speed = ref.max_speed = 40.0
+        values = np.clip(np.array(row), spec.low, spec.high).astype(np.int64)
+        got = fast.act_reading(values, identity, mirror)
+        stimulus = ref.stimulus_one(values)
+        if mirror is not None and mirror.flipped_one(stimulus):
+            right, left = ref.act_one(stimulus, mirror.perm)
+            want = (left, right)
+        else:
+            want = ref.act_one(stimulus, identity)
+        assert got == want
+        assert np.array_equal(fast.last_counts, ref.last_counts)
+        assert np.array_equal(fast._phase, ref._phase)
+        assert np.array_equal(fast.network._acc, ref.network._acc)
+        assert np.array_equal(fast.network._code, ref.network._code)
+    assert fast._rng.random() == ref._rng.random()  # the same uniforms were drawn
+
+
+def test_act_reading_flips_the_wheels_where_the_right_side_is_stronger():
+    """A module run mirrored with an obstacle on its right turns as it would with the
+    obstacle on its left, the wheels swapped; a tie counts as the left."""
+    spec = SPEC.reading("ir")
+    mirror = Mirror(spec.poses)
+    perm, identity = mirror.perm, np.arange(8)
+    left_side = np.array([1000, 900, 0, 0, 0, 0, 0, 0])  # sensors 0-1: y > 0, the left
+    assert not mirror.flipped_one(spec.stimulus(left_side))
+    right_side = left_side[perm]
+    assert mirror.flipped_one(spec.stimulus(right_side))
+    a, b = pair("avoid_obstacle", "ir")
+    for _ in range(5):
+        seen_left = a.act_reading(left_side, identity, mirror)
+        seen_right = b.act_reading(right_side, identity, mirror)
+        assert seen_right == seen_left[::-1]
+
+
+def test_act_reading_counts_a_tie_as_the_left_side():
+    """An obstacle dead ahead stimulates both sides alike: the module runs unreflected,
+    as ``flipped_one`` says (sums in the same order, so the tie is exact)."""
+    spec = SPEC.reading("ir")
+    mirror = Mirror(spec.poses)
+    ahead = np.array([0, 0, 800, 0, 0, 0, 0, 0])
+    ahead[mirror.perm[2]] = 800  # sensor 2's mirror image reads the same
+    assert not mirror.flipped_one(spec.stimulus(ahead))
+    fast, ref = pair("avoid_obstacle", "ir")
+    plain = pair("avoid_obstacle", "ir")[0]
+    for _ in range(5):
+        got = fast.act_reading(ahead, np.arange(8), mirror)
+        assert got == ref.act_one(ref.stimulus_one(ahead), np.arange(8))
+        assert got == plain.act_reading(ahead, np.arange(8))  # as with no mirror at all

@@ -159,11 +159,7 @@ class CoDiModule:
         if values.shape != self._identity.shape:  # the controller's error names the shapes
             left, right = ctl.act(values[None, :])[0]
             return MotorCommand(float(left), float(right))
-        stimulus = ctl.stimulus_one(values)
-        if self._mirror is not None and self._mirror.flipped_one(stimulus):
-            right, left = ctl.act_one(stimulus, self._mirror.perm)
-            return MotorCommand(left, right)
-        left, right = ctl.act_one(stimulus, self._identity)
+        left, right = ctl.act_reading(values, self._identity, self._mirror)
         return MotorCommand(left, right)
 
     def cell_type_image(self) -> np.ndarray:

@@ -43,9 +43,15 @@ class CompiledNetwork(GatherNetwork):
         else:
             self._in_flat = out_flat = np.zeros(0, np.intp)
             in_code = np.zeros(0, np.uint8)
-        # in the order of kernels.RELAY ... OUTPUTS
-        parts = [flat_cell[relay], relay_ptr, relay_src, flat_cell[neurons], neurons,
-                 neuron_ptr, neuron_src, self._in_flat, out_flat]
+        degree = np.diff(relay_ptr)
+        single = degree == 1  # relays that copy one neighbour's code
+        many_ptr = np.zeros(np.count_nonzero(~single) + 1, np.intp)
+        np.cumsum(degree[~single], out=many_ptr[1:])
+        owner = np.repeat(np.arange(len(relay)), degree)  # the relay of each source
+        # in the order of kernels.ONE ... OUTPUTS
+        parts = [flat_cell[relay[single]], relay_src[relay_ptr[:-1][single]],
+                 flat_cell[relay[~single]], many_ptr, relay_src[~single[owner]],
+                 flat_cell[neurons], neurons, neuron_ptr, neuron_src, self._in_flat, out_flat]
         self._wo = np.zeros(len(parts) + 1, np.int64)
         np.cumsum([len(p) for p in parts], out=self._wo[1:])
         self._wiring = np.concatenate(parts).astype(np.int64)
@@ -87,6 +93,24 @@ class CompiledNetwork(GatherNetwork):
                                 self._wiring, self._wo, self._codes, out, self.threshold,
                                 ACC_FLOOR, counts)
         return True
+
+    def reading_step(self, values: np.ndarray, low: float, high: float, high_salient: bool,
+                     sides: tuple[np.ndarray, np.ndarray], identity: np.ndarray,
+                     mirrored: np.ndarray, rate: float, phase: np.ndarray,
+                     uniforms: np.ndarray, bernoulli: bool, n: int, counts: np.ndarray,
+                     speed: np.ndarray) -> bool:
+        """:meth:`coded_step` from a raw reading and on to the wheel speeds, by
+        :func:`.kernels.reading_steps`: the stimulus, the mirror's side test (``sides``:
+        the right and the left sensors' indices, both empty for no mirror), the coding
+        (``uniforms`` [n, n_in] when ``bernoulli``, else ``phase`` updated in place), ``n``
+        steps, the counts [1, n_out] and the speeds (see the kernel for ``speed``).
+        Returns whether the inputs were taken through ``mirrored``. Only where
+        :meth:`one_step_ready` says so."""
+        spikes, out, code, acc = self._one_buffers(n)
+        return kernels.reading_steps(values, low, high, high_salient, sides[0], sides[1],
+                                     identity, mirrored, rate, phase, uniforms, bernoulli,
+                                     spikes, code, acc, self._wiring, self._wo, self._codes,
+                                     out, self.threshold, ACC_FLOOR, counts, speed)
 
     def _one_buffers(self, n: int) -> tuple[np.ndarray, ...]:
         """coded_step's scratch for ``n`` steps and flat views of the state, made again only

@@ -7,6 +7,7 @@ every control step with the population's readings (from the backend's batched mo
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,11 @@ from .gather import network
 from .growth import Grown, grow
 from .io_mapping import IOMapping, spike_trains
 from .module_file import ModuleFile
+
+if TYPE_CHECKING:
+    from .mirror import Mirror
+
+_NO_SIDES = (np.zeros(0, np.int64), np.zeros(0, np.int64))  # no mirror: no side test
 
 
 class Controller:
@@ -70,6 +76,7 @@ class Controller:
         self._phase = np.zeros((self.population, len(self.io.inputs)))
         self._phase_one = self._phase[0] if self.population else None  # act_one's, in place
         self._uniforms = np.empty((self.io.steps_per_action, len(self.io.inputs)))
+        self._speed = np.full(6, np.nan)  # act_reading's speeds, and what maps counts to them
         self._rng = rng
         self.last_counts[:] = 0
 
@@ -98,10 +105,52 @@ class Controller:
             self._rng.random(out=uniforms)
         counts = np.empty(net.n_outputs, np.int64)
         net.coded_step(stimulus, perm, io.input_rate, self._phase_one, steps, counts, uniforms)
+        return self._speeds_one(counts, steps)
+
+    def act_reading(self, values: np.ndarray, identity: np.ndarray,
+                    mirror: Mirror | None = None) -> tuple[float, float]:
+        """One robot's wheel speeds (left, right) from its raw reading ``values
+        [n_inputs]``, run through ``mirror`` if given, else with input i taking value
+        ``identity[i]``: :meth:`stimulus_one`, ``mirror.flipped_one`` and :meth:`act_one`
+        (the wheels swapped back when flipped) in one compiled call, with the same
+        speeds, counts and phases and the same uniforms drawn
+        (``tests/test_codi_controller_one.py``). What a scenario's CoDi behaviour calls
+        every step it acts: a 12 x 12 module's control step is then mostly its
+        signalling (docs/performance.md)."""
+        io, net = self.io, self.network
+        steps = io.steps_per_action
+        bernoulli = io.coding == "bernoulli"
+        sides = _NO_SIDES if mirror is None else mirror.side_indices
+        if (sides is None or not (bernoulli or io.coding == "deterministic")
+                or (bernoulli and self._rng is None) or not hasattr(net, "one_step_ready")
+                or not net.one_step_ready(steps)):  # step by step, as act_one falls back
+            stimulus = self.stimulus_one(values)
+            if mirror is not None and mirror.flipped_one(stimulus):
+                right, left = self.act_one(stimulus, mirror.perm)
+                return left, right
+            return self.act_one(stimulus, identity)
+        if bernoulli:  # as act_one draws them
+            self._rng.random(out=self._uniforms)
+        counts = np.empty((1, net.n_outputs), np.int64)
+        speed = self._speed
+        if speed.item(2) != self.max_speed:  # set when the speeds' mapping is first used
+            speed[2:] = self.max_speed, io.silent, io.busy - io.silent, io.rate_full
+        spec = self.reading
+        net.reading_step(values, spec.low, spec.high, spec.salient == "high", sides,
+                         identity, identity if mirror is None else mirror.perm,
+                         io.input_rate, self._phase_one, self._uniforms, bernoulli, steps,
+                         counts, speed)
+        self.last_counts = counts
+        return speed.item(0), speed.item(1)
+
+    def _speeds_one(self, counts: np.ndarray, steps: int) -> tuple[float, float]:
+        """``IOMapping.speeds`` of one robot's output counts, in floats; the counts are
+        kept as :attr:`last_counts`."""
+        io = self.io
         self.last_counts = counts[None, :]
         full = io.rate_full
         left, right = counts.tolist()
-        lo, span = io.silent, io.busy - io.silent  # IOMapping.speeds, in floats
+        lo, span = io.silent, io.busy - io.silent
         return (self.max_speed * (lo + span * min(left / steps / full, 1.0)),
                 self.max_speed * (lo + span * min(right / steps / full, 1.0)))
 

@@ -15,9 +15,11 @@ import numpy as np
 from cambrain.core.jit import kernel
 
 #: Offsets into the packed wiring (a numba call costs about 0.15 us per argument, a third
-#: of a 16-step call for one 12 x 12 module when every list travels on its own).
-RELAY, RELAY_PTR, RELAY_SRC, NEURON, NEURON_ACC, NEURON_PTR, NEURON_SRC, INPUTS, OUTPUTS = \
-    range(9)
+#: of a 16-step call for one 12 x 12 module when every list travels on its own). Relay
+#: cells that listen to one neighbour (about four in five of a grown module's) are listed
+#: apart, as pairs, so that their step is one copy without an inner loop.
+(ONE, ONE_SRC, RELAY, RELAY_PTR, RELAY_SRC, NEURON, NEURON_ACC, NEURON_PTR, NEURON_SRC,
+ INPUTS, OUTPUTS) = range(11)
 
 
 @kernel
@@ -27,12 +29,14 @@ def signal_steps(code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: np.n
     """``n = out.shape[0]`` synchronous steps on the flat codes ``code`` (every module's
     cells plus its silent slot) and accumulators ``acc`` (flat, one per cell).
 
-    ``wiring`` holds, sliced by the offsets ``wo``: the relay cells with row pointers into
-    the cells they OR; the neurons (code and accumulator index) with row pointers into
-    their child dendrites; the input and the output cells. ``codes`` holds each neuron's
-    code, then each input's code, then scratch for one step's new codes. After step k an
-    input cell takes its code where ``spikes[k]`` is set, else 0; ``out[k, j]`` is set
-    when output j carries a code after step k."""
+    ``wiring`` holds, sliced by the offsets ``wo``: the relay cells that listen to one
+    cell, with that cell; the other relay cells with row pointers into the cells they OR;
+    the neurons (code and accumulator index) with row pointers into their child
+    dendrites; the input and the output cells. ``codes`` holds each neuron's code, then
+    each input's code, then scratch for one step's new codes. After step k an input cell
+    takes its code where ``spikes[k]`` is set, else 0; ``out[k, j]`` is set when output j
+    carries a code after step k."""
+    one, one_src = wiring[wo[ONE]:wo[ONE + 1]], wiring[wo[ONE_SRC]:wo[ONE_SRC + 1]]
     relay, relay_ptr = wiring[wo[RELAY]:wo[RELAY + 1]], wiring[wo[RELAY_PTR]:wo[RELAY_PTR + 1]]
     relay_src = wiring[wo[RELAY_SRC]:wo[RELAY_SRC + 1]]
     neuron = wiring[wo[NEURON]:wo[NEURON + 1]]
@@ -40,10 +44,14 @@ def signal_steps(code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: np.n
     neuron_ptr = wiring[wo[NEURON_PTR]:wo[NEURON_PTR + 1]]
     neuron_src = wiring[wo[NEURON_SRC]:wo[NEURON_SRC + 1]]
     inputs, out_cells = wiring[wo[INPUTS]:wo[INPUTS + 1]], wiring[wo[OUTPUTS]:wo[OUTPUTS + 1]]
-    n_relay, n_neuron, n_in = relay.shape[0], neuron.shape[0], inputs.shape[0]
+    n_one, n_relay, n_neuron, n_in = one.shape[0], relay.shape[0], neuron.shape[0], \
+        inputs.shape[0]
     neuron_code, in_code = codes[:n_neuron], codes[n_neuron:n_neuron + n_in]
-    scratch = codes[n_neuron + n_in:]
+    scratch = codes[n_neuron + n_in + n_one:]  # the relays' and neurons' new codes
+    scratch_one = codes[n_neuron + n_in:n_neuron + n_in + n_one]
     for k in range(out.shape[0]):
+        for i in range(n_one):
+            scratch_one[i] = code[one_src[i]]
         for i in range(n_relay):
             v = np.uint8(0)
             for e in range(relay_ptr[i], relay_ptr[i + 1]):
@@ -63,6 +71,8 @@ def signal_steps(code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: np.n
             else:
                 acc[neuron_acc[i]] = a
                 scratch[n_relay + i] = 0
+        for i in range(n_one):
+            code[one[i]] = scratch_one[i]
         for i in range(n_relay):
             code[relay[i]] = scratch[i]
         for i in range(n_neuron):
@@ -246,3 +256,46 @@ def drawn_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, uniforms: n
         for k in range(steps):
             spikes[k, i] = uniforms[k, i] < p
     signal_and_count(code, acc, wiring, wo, codes, spikes, out, threshold, floor, counts)
+
+
+@kernel
+def reading_steps(values: np.ndarray, low: float, high: float, high_salient: bool,
+                  right: np.ndarray, left: np.ndarray, identity: np.ndarray,
+                  mirrored: np.ndarray, rate: float, phase: np.ndarray,
+                  uniforms: np.ndarray, bernoulli: bool, spikes: np.ndarray,
+                  code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: np.ndarray,
+                  codes: np.ndarray, out: np.ndarray, threshold: int, floor: int,
+                  counts: np.ndarray, speed: np.ndarray) -> bool:
+    """A run's whole control step of one module from its raw reading ``values [n]``:
+    :func:`stimulus_of`, the mirror's side test (the stimulus of the sensors ``right``
+    against those of ``left``, each summed in index order from 0.0, as
+    :meth:`.mirror.Mirror.flipped_one` sums them; no mirror: both empty), then
+    :func:`drawn_steps` (``bernoulli``) or :func:`coded_steps` with the inputs taken
+    through ``mirrored`` when the right side is the stronger, else ``identity``; the
+    outputs' counts into ``counts [1, 2]`` and the wheel speeds (left, right) into
+    ``speed [6]``, whose last four hold max_speed, silent, busy - silent and rate_full
+    (:meth:`.io_mapping.IOMapping.speeds`, the same operations), swapped back when
+    flipped. Returns whether it was."""
+    stimulus = np.empty(values.shape[0])
+    stimulus_of(values, low, high, high_salient, stimulus)
+    r = 0.0
+    for i in range(right.shape[0]):
+        r += stimulus[right[i]]
+    lf = 0.0
+    for i in range(left.shape[0]):
+        lf += stimulus[left[i]]
+    flipped = r > lf
+    perm = mirrored if flipped else identity
+    n = counts[0]
+    if bernoulli:
+        drawn_steps(stimulus, perm, rate, uniforms, spikes, code, acc, wiring, wo, codes,
+                    out, threshold, floor, n)
+    else:
+        coded_steps(stimulus, perm, rate, phase, spikes, code, acc, wiring, wo, codes, out,
+                    threshold, floor, n)
+    steps = out.shape[0]
+    top, silent, span, full = speed[2], speed[3], speed[4], speed[5]
+    a = top * (silent + span * min(n[0] / steps / full, 1.0))
+    b = top * (silent + span * min(n[1] / steps / full, 1.0))
+    speed[0], speed[1] = (b, a) if flipped else (a, b)
+    return flipped

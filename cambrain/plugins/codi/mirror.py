@@ -62,6 +62,10 @@ class Mirror:
         # flipped_one's sums in floats: numpy adds fewer than 8 values one after another
         right, left = np.flatnonzero(self._right).tolist(), np.flatnonzero(self._left).tolist()
         self._sides = (right, left) if max(len(right), len(left)) < 8 else None
+        #: the sides as index arrays, for a compiled step that sums them as flipped_one
+        #: does (None: more than 7 a side, where numpy's pairwise order must sum them)
+        self.side_indices = None if self._sides is None else \
+            (np.array(right, np.int64), np.array(left, np.int64))
 
     def flipped(self, stimulus: np.ndarray) -> np.ndarray:
         """[N] whether each robot's right side is the more stimulated
