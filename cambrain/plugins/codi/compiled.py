@@ -24,6 +24,7 @@ class CompiledNetwork(GatherNetwork):
     def __init__(self, grown: Grown, threshold: int = 2) -> None:
         super().__init__(grown, threshold)
         self._one_key: tuple[int, int, int] | None = None  # see _one_buffers
+        self._flat_views: tuple[np.ndarray, ...] | None = None  # see _flat
         P, N = self.population, self._n
         cell_base = (np.arange(P) * (N + 1))[:, None]
         silent = np.repeat(cell_base[:, 0] + N, N)
@@ -95,22 +96,28 @@ class CompiledNetwork(GatherNetwork):
         return True
 
     def reading_step(self, values: np.ndarray, low: float, high: float, high_salient: bool,
-                     sides: tuple[np.ndarray, np.ndarray], identity: np.ndarray,
-                     mirrored: np.ndarray, rate: float, phase: np.ndarray,
-                     uniforms: np.ndarray, bernoulli: bool, n: int, counts: np.ndarray,
-                     speed: np.ndarray) -> bool:
+                     routes: np.ndarray, n_right: int, n_left: int, rate: float,
+                     phase: np.ndarray, uniforms: np.ndarray, bernoulli: bool, n: int,
+                     counts: np.ndarray, speed: np.ndarray) -> bool:
         """:meth:`coded_step` from a raw reading and on to the wheel speeds, by
-        :func:`.kernels.reading_steps`: the stimulus, the mirror's side test (``sides``:
-        the right and the left sensors' indices, both empty for no mirror), the coding
+        :func:`.kernels.reading_steps` (see it for ``routes``, the mirror's sides and the
+        two permutations, and ``speed``): the stimulus, the side test, the coding
         (``uniforms`` [n, n_in] when ``bernoulli``, else ``phase`` updated in place), ``n``
-        steps, the counts [1, n_out] and the speeds (see the kernel for ``speed``).
-        Returns whether the inputs were taken through ``mirrored``. Only where
-        :meth:`one_step_ready` says so."""
-        spikes, out, code, acc = self._one_buffers(n)
-        return kernels.reading_steps(values, low, high, high_salient, sides[0], sides[1],
-                                     identity, mirrored, rate, phase, uniforms, bernoulli,
-                                     spikes, code, acc, self._wiring, self._wo, self._codes,
-                                     out, self.threshold, ACC_FLOOR, counts, speed)
+        steps, the counts [1, n_out] and the speeds. Returns whether the inputs were taken
+        through the mirror. Only where :meth:`one_step_ready` says so."""
+        code, acc = self._flat()
+        return kernels.reading_steps(values, low, high, high_salient, routes, n_right,
+                                     n_left, rate, phase, uniforms, bernoulli, n, code, acc,
+                                     self._wiring, self._wo, self._codes, self.threshold,
+                                     ACC_FLOOR, counts, speed)
+
+    def _flat(self) -> tuple[np.ndarray, np.ndarray]:
+        """Flat views of the codes and accumulators, made again when a reset or
+        ``set_state`` replaces the arrays."""
+        code, acc, views = self._code, self._acc, self._flat_views
+        if views is None or views[0] is not code or views[1] is not acc:
+            views = self._flat_views = (code, acc, code.reshape(-1), acc.reshape(-1))
+        return views[2], views[3]
 
     def _one_buffers(self, n: int) -> tuple[np.ndarray, ...]:
         """coded_step's scratch for ``n`` steps and flat views of the state, made again only

@@ -22,7 +22,21 @@ from .module_file import ModuleFile
 if TYPE_CHECKING:
     from .mirror import Mirror
 
-_NO_SIDES = (np.zeros(0, np.int64), np.zeros(0, np.int64))  # no mirror: no side test
+
+
+def _routes(mirror: Mirror | None,
+            identity: np.ndarray) -> tuple[np.ndarray | None, int, int]:
+    """``kernels.reading_steps``' routes for a module run through ``mirror`` (or not):
+    (the right side's sensors, the left's, ``identity``, the mirror's permutation in one
+    array, or None where the mirror's sides must be summed by numpy; the two sides'
+    sizes)."""
+    if mirror is None:
+        return np.concatenate([identity, identity]).astype(np.int64), 0, 0
+    if mirror.side_indices is None:
+        return None, 0, 0
+    right, left = mirror.side_indices
+    return (np.concatenate([right, left, identity, mirror.perm]).astype(np.int64),
+            len(right), len(left))
 
 
 class Controller:
@@ -76,6 +90,7 @@ class Controller:
         self._phase = np.zeros((self.population, len(self.io.inputs)))
         self._phase_one = self._phase[0] if self.population else None  # act_one's, in place
         self._uniforms = np.empty((self.io.steps_per_action, len(self.io.inputs)))
+        self._routes: tuple | None = None  # see act_reading
         self._speed = np.full(6, np.nan)  # act_reading's speeds, and what maps counts to them
         self._rng = rng
         self.last_counts[:] = 0
@@ -120,8 +135,10 @@ class Controller:
         io, net = self.io, self.network
         steps = io.steps_per_action
         bernoulli = io.coding == "bernoulli"
-        sides = _NO_SIDES if mirror is None else mirror.side_indices
-        if (sides is None or not (bernoulli or io.coding == "deterministic")
+        routes = self._routes
+        if routes is None or routes[0] is not mirror or routes[1] is not identity:
+            routes = self._routes = (mirror, identity, *_routes(mirror, identity))
+        if (routes[2] is None or not (bernoulli or io.coding == "deterministic")
                 or (bernoulli and self._rng is None) or not hasattr(net, "one_step_ready")
                 or not net.one_step_ready(steps)):  # step by step, as act_one falls back
             stimulus = self.stimulus_one(values)
@@ -136,10 +153,9 @@ class Controller:
         if speed.item(2) != self.max_speed:  # set when the speeds' mapping is first used
             speed[2:] = self.max_speed, io.silent, io.busy - io.silent, io.rate_full
         spec = self.reading
-        net.reading_step(values, spec.low, spec.high, spec.salient == "high", sides,
-                         identity, identity if mirror is None else mirror.perm,
-                         io.input_rate, self._phase_one, self._uniforms, bernoulli, steps,
-                         counts, speed)
+        net.reading_step(values, spec.low, spec.high, spec.salient == "high", routes[2],
+                         routes[3], routes[4], io.input_rate, self._phase_one,
+                         self._uniforms, bernoulli, steps, counts, speed)
         self.last_counts = counts
         return speed.item(0), speed.item(1)
 

@@ -260,42 +260,46 @@ def drawn_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, uniforms: n
 
 @kernel
 def reading_steps(values: np.ndarray, low: float, high: float, high_salient: bool,
-                  right: np.ndarray, left: np.ndarray, identity: np.ndarray,
-                  mirrored: np.ndarray, rate: float, phase: np.ndarray,
-                  uniforms: np.ndarray, bernoulli: bool, spikes: np.ndarray,
+                  routes: np.ndarray, n_right: int, n_left: int, rate: float,
+                  phase: np.ndarray, uniforms: np.ndarray, bernoulli: bool, n: int,
                   code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: np.ndarray,
-                  codes: np.ndarray, out: np.ndarray, threshold: int, floor: int,
-                  counts: np.ndarray, speed: np.ndarray) -> bool:
-    """A run's whole control step of one module from its raw reading ``values [n]``:
-    :func:`stimulus_of`, the mirror's side test (the stimulus of the sensors ``right``
-    against those of ``left``, each summed in index order from 0.0, as
-    :meth:`.mirror.Mirror.flipped_one` sums them; no mirror: both empty), then
-    :func:`drawn_steps` (``bernoulli``) or :func:`coded_steps` with the inputs taken
-    through ``mirrored`` when the right side is the stronger, else ``identity``; the
-    outputs' counts into ``counts [1, 2]`` and the wheel speeds (left, right) into
-    ``speed [6]``, whose last four hold max_speed, silent, busy - silent and rate_full
-    (:meth:`.io_mapping.IOMapping.speeds`, the same operations), swapped back when
-    flipped. Returns whether it was."""
-    stimulus = np.empty(values.shape[0])
+                  codes: np.ndarray, threshold: int, floor: int, counts: np.ndarray,
+                  speed: np.ndarray) -> bool:
+    """A run's whole control step of one module from its raw reading ``values [n_in]``:
+    :func:`stimulus_of`; the mirror's side test, the stimulus of the sensors
+    ``routes[:n_right]`` (the right side) against those of the next ``n_left`` (the left),
+    each summed in index order from 0.0 as :meth:`.mirror.Mirror.flipped_one` sums them
+    (no mirror: both 0); then ``n`` steps of :func:`drawn_steps` (``bernoulli``) or
+    :func:`coded_steps` with input i taking the stimulus at the last ``n_in`` routes
+    (the mirror's permutation) when the right side is the stronger, else at the ``n_in``
+    before them (the identity). The outputs' counts go into ``counts [1, n_out]`` and the
+    wheel speeds (left, right) into ``speed [6]``, whose last four hold max_speed, silent,
+    busy - silent and rate_full (:meth:`.io_mapping.IOMapping.speeds`, the same
+    operations), swapped back when flipped. Returns whether it was. (The lists travel in
+    one array and the scratch is made here: a numba call costs about 60 ns an array.)"""
+    n_in = values.shape[0]
+    stimulus = np.empty(n_in)
     stimulus_of(values, low, high, high_salient, stimulus)
     r = 0.0
-    for i in range(right.shape[0]):
-        r += stimulus[right[i]]
+    for i in range(n_right):
+        r += stimulus[routes[i]]
     lf = 0.0
-    for i in range(left.shape[0]):
-        lf += stimulus[left[i]]
+    for i in range(n_right, n_right + n_left):
+        lf += stimulus[routes[i]]
     flipped = r > lf
-    perm = mirrored if flipped else identity
-    n = counts[0]
+    at = n_right + n_left + (n_in if flipped else 0)
+    perm = routes[at:at + n_in]
+    spikes = np.empty((n, n_in), np.bool_)
+    out = np.empty((n, counts.shape[1]), np.bool_)
+    c = counts[0]
     if bernoulli:
         drawn_steps(stimulus, perm, rate, uniforms, spikes, code, acc, wiring, wo, codes,
-                    out, threshold, floor, n)
+                    out, threshold, floor, c)
     else:
         coded_steps(stimulus, perm, rate, phase, spikes, code, acc, wiring, wo, codes, out,
-                    threshold, floor, n)
-    steps = out.shape[0]
+                    threshold, floor, c)
     top, silent, span, full = speed[2], speed[3], speed[4], speed[5]
-    a = top * (silent + span * min(n[0] / steps / full, 1.0))
-    b = top * (silent + span * min(n[1] / steps / full, 1.0))
+    a = top * (silent + span * min(c[0] / n / full, 1.0))
+    b = top * (silent + span * min(c[1] / n / full, 1.0))
     speed[0], speed[1] = (b, a) if flipped else (a, b)
     return flipped
