@@ -145,3 +145,25 @@ def test_hand_drawn_structures_must_make_the_input_cells_inputs():
     io = IOMapping.default((8, 8))
     with pytest.raises(ValueError, match="input cells must be INPUT cells"):
         Grown.from_arrays(np.zeros((8, 8), np.uint8), np.zeros((8, 8), np.uint8), io=io)
+
+
+def test_the_fused_engine_keeps_its_arrays_apart_in_a_page():
+    """The arrays the fused kernel walks at the same [word, cell] start at distinct places
+    in a 4 KiB page (else loads wait on unrelated stores), through steps that end in either
+    buffer, a state set by hand and a reset."""
+    rng = np.random.default_rng(2)
+    grown = grow(random_chromosomes(rng, 100, (32, 32), 0.2), IOMapping.default((32, 32)))
+    net = FusedNetwork(grown)
+
+    def starts() -> list[int]:
+        arrays = (net._E, net._I, net._E2, net._I2, net._acc, net._cell_links,
+                  net._neuron_links, net._neuron_sign)
+        return [a.ctypes.data % 4096 for a in arrays]
+
+    for change in (lambda: None, lambda: None,
+                   lambda: net.set_state(excitatory=rng.random((100, 32, 32)) < 0.2),
+                   net.reset):
+        change()
+        n = int(rng.integers(1, 4))
+        net.step(n, rng.random((n, 100, net.n_inputs)) < 0.5)
+        assert len(set(starts())) == 8

@@ -20,6 +20,22 @@ from .growth import Grown
 from .kernels import packed_steps
 from .signalling import Network, checked_spikes
 
+#: Where in a 4 KiB page each array the kernel walks in step begins (64-byte lines,
+#: 7 lines apart). Arrays of [W, N] words read and written at the same [w, c] whose
+#: starts fall at the same place in a page make the CPU's loads wait on unrelated stores
+#: (4K aliasing): wherever numpy happened to put them, 1.5e9 to 2.3e9 cell updates per
+#: CPU-s from one process to the next on the same code.
+_PAGE, _STAGGER = 4096, 7 * 64
+
+
+def _apart(like: np.ndarray, slot: int) -> np.ndarray:
+    """A C-contiguous copy of ``like`` that starts ``slot`` staggers into a page."""
+    raw = np.empty(like.nbytes + _PAGE, np.uint8)
+    skip = (slot * _STAGGER - raw.ctypes.data) % _PAGE
+    out = raw[skip:skip + like.nbytes].view(like.dtype).reshape(like.shape)
+    out[...] = like
+    return out
+
 
 class FusedNetwork(Network):
     """``Network`` with ``step`` by the fused kernel; the state layout is the same."""
@@ -32,9 +48,10 @@ class FusedNetwork(Network):
         self._neighbour = np.ascontiguousarray(np.stack(
             [nb.pull(index, d, fill=-1).reshape(-1) for d in range(self.D)], -1)).astype(
                 np.int64)
-        self._cell_links = np.stack(self._cell_link).reshape(self.D, W, N)
-        self._neuron_links = np.stack(self._neuron_link).reshape(self.D, W, N)
-        self._neuron_sign = np.stack([self._exc_neuron, self._inh_neuron]).reshape(2, W, N)
+        self._cell_links = _apart(np.stack(self._cell_link).reshape(self.D, W, N), 1)
+        self._neuron_links = _apart(np.stack(self._neuron_link).reshape(self.D, W, N), 2)
+        self._neuron_sign = _apart(
+            np.stack([self._exc_neuron, self._inh_neuron]).reshape(2, W, N), 3)
         io = grown.io
         if io is not None:
             self._in_flat = flat_cells(io.inputs, grown.space)
@@ -54,15 +71,28 @@ class FusedNetwork(Network):
             packed, cells = np.zeros((W, n, 0), np.uint64), np.zeros(0, np.intp)
         out = np.zeros((n, W, self.n_outputs), np.uint64)
         if n:
-            self._E, self._I = np.ascontiguousarray(self._E), np.ascontiguousarray(self._I)
-            self._acc = np.ascontiguousarray(self._acc)  # reshaped views must share memory
+            self._stagger_state()
             exc, inh = self._E.reshape(W, N), self._I.reshape(W, N)
-            exc2, inh2 = np.empty_like(exc), np.empty_like(inh)
+            exc2, inh2 = self._E2.reshape(W, N), self._I2.reshape(W, N)
             flip = packed_steps(exc, inh, exc2, inh2, self._acc.reshape(5, W, N),
                                 self._neighbour,
                                 self._cell_links, self._neuron_links, self._neuron_sign,
                                 cells.astype(np.int64), self._in_sign, packed,
                                 self._out_flat.astype(np.int64), out, self.threshold)
-            if flip:
-                self._E, self._I = exc2.reshape(self._E.shape), inh2.reshape(self._I.shape)
+            if flip:  # the state ended in the other buffers
+                self._E, self._E2 = self._E2, self._E
+                self._I, self._I2 = self._I2, self._I
+                self._staggered = (self._E, self._I, self._acc)
         return unpack(out, self.population, axis=1)
+
+    def _stagger_state(self) -> None:
+        """The channels, their second buffers and the accumulator planes, each at its own
+        place in a page (see :data:`_STAGGER`), copied there again when a reset or
+        ``set_state`` has replaced them."""
+        state = (self._E, self._I, self._acc)
+        if getattr(self, "_staggered", None) is not None and \
+                all(a is b for a, b in zip(state, self._staggered, strict=True)):
+            return
+        self._E, self._I, self._acc = (_apart(a, k) for k, a in enumerate(state, 4))
+        self._E2, self._I2 = _apart(self._E, 7), _apart(self._I, 8)
+        self._staggered = (self._E, self._I, self._acc)
