@@ -8,8 +8,8 @@ numpy reference), the fused bit-packed kernel (``FusedNetwork``, 64 modules per 
 picked for more) and the numpy bit-packed engine (its reference).
 The CAM-8 and the CAM-Brain Machine cannot run here and are quoted (DESIGN.md).
 
-    python benchmarks/bench_codi.py [--quick]
-    python benchmarks/bench_codi.py --crossover   # us per step, compiled vs packed
+    python -m benchmarks.bench_codi [--quick]
+    python -m benchmarks.bench_codi --crossover   # us per step, compiled vs packed
 """
 
 from __future__ import annotations
@@ -172,7 +172,7 @@ def control_steps(rounds: int, budget: float) -> str:
 
 def report(quick: bool = False) -> str:
     rounds, budget = (3, 0.15) if quick else (7, 0.3)
-    return "\n".join([f"Measured by `python benchmarks/bench_codi.py`: {machine()}. "
+    return "\n".join([f"Measured by `python -m benchmarks.bench_codi`: {machine()}. "
                       "Cell updates per second.", "", single(rounds, budget), "",
                       control_steps(rounds, budget), "",
                       batch(rounds, budget, 20 if quick else 100), "",

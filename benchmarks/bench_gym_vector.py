@@ -3,7 +3,7 @@
 
 ``ScenarioVectorEnv`` on arenas/simple.toml, episodes ending at the first collision (so
 robots are reset one by one while the others go on), random actions held for 10 steps;
-robot-steps (env steps x N) per CPU-second. ``python benchmarks/bench_gym_vector.py``
+robot-steps (env steps x N) per CPU-second. ``python -m benchmarks.bench_gym_vector``
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def report(quick: bool = False) -> str:
         rows.append([f"{n} envs", span(lock.cpu_rates, num), span(b.cpu_rates, num),
                      span(b.wall_rates, num), span(ratios(b, lock), ratio)])
     return "\n".join([
-        f"Measured by `python benchmarks/bench_gym_vector.py`: {machine()}.", "",
+        f"Measured by `python -m benchmarks.bench_gym_vector`: {machine()}.", "",
         table(["ScenarioVectorEnv, simple.toml", "lockstep robot-steps per CPU-s",
                "batched per CPU-s", "batched per wall-s", "batched x lockstep (per round)"],
               rows)])

@@ -11,7 +11,7 @@ noise as in the scenario, 8 physics substeps, random wheel commands held for 10 
   (:mod:`benchmarks.peers`).
 
 Batches of 10, 100 and 1000 robots (robot-steps per second), compiled against numpy
-sensing; kheperax (JAX) cannot run here and is quoted. ``python benchmarks/bench_khepera.py``
+sensing; kheperax (JAX) cannot run here and is quoted. ``python -m benchmarks.bench_khepera``
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ def batches(sizes: list[int], rounds: int, budget: float) -> str:
 
 def report(quick: bool = False) -> str:
     rounds, budget = (3, 0.15) if quick else (7, 0.4)
-    parts = [f"Measured by `python benchmarks/bench_khepera.py`: {machine()}.", "",
+    parts = [f"Measured by `python -m benchmarks.bench_khepera`: {machine()}.", "",
              one_robot(rounds, budget), "",
              batches([10, 100] if quick else [10, 100, 1000], rounds, budget), "",
              f"kheperax: {KHEPERAX_SOURCE}."]

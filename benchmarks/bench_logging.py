@@ -2,7 +2,7 @@
 
 The two are run alternately in one process (so both see the same machine load), several
 times, and the medians are compared. Target: logging costs at most 50 % on top of the
-unlogged run. ``python benchmarks/bench_logging.py [--steps 5000] [--repeats 5] [--json]``
+unlogged run. ``python -m benchmarks.bench_logging [--steps 5000] [--repeats 5] [--json]``
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """MASM cost per cycle beside the loop reference and a py_trees selector, interleaved.
 
-    python benchmarks/bench_masm.py [--quick]
+    python -m benchmarks.bench_masm [--quick]
 
 Rows: the paper's 4-module network (arenas/simple.toml, a realistic state), then seeded
 random networks of n modules over 2n propositions (1-3 preconditions, 1-3 add entries,
@@ -173,7 +173,7 @@ def report(quick: bool = False) -> tuple[str, list[tuple[int, float]]]:
     rounds, budget = (3, 0.1) if quick else (5, 0.25)
     ns = [4, 16, 64, 256] if quick else [4, 16, 64, 256, 1024, 4096]
     size_table, costs = sizes(ns, rounds, budget)
-    text = "\n".join([f"Measured by `python benchmarks/bench_masm.py`: {machine()}.", "",
+    text = "\n".join([f"Measured by `python -m benchmarks.bench_masm`: {machine()}.", "",
                       paper(rounds, budget), "", size_table])
     return text, costs
 

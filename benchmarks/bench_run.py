@@ -8,7 +8,7 @@ own (``RUSAGE_CHILDREN`` around it; the peak from its ``/proc/self/status`` at e
 ``--compare TREE`` adds another checkout (e.g. the main branch) as a contender, run with
 ``PYTHONPATH=TREE``, and checks that both print the same summary.
 
-    python benchmarks/bench_run.py [--steps 20000] [--rounds 3] [--compare /path/to/tree]
+    python -m benchmarks.bench_run [--steps 20000] [--rounds 3] [--compare /path/to/tree]
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def report(steps: int = 20000, rounds: int = 3, compare: Path | None = None) -> 
                      f"{statistics.median(r['startup']):.2f}",
                      f"{statistics.median(r['startup_wall']):.2f}",
                      f"{max(r['peak']):.0f}"])
-    lines = [f"Measured by `python benchmarks/bench_run.py --steps {steps}`: {machine()}.", "",
+    lines = [f"Measured by `python -m benchmarks.bench_run --steps {steps}`: {machine()}.", "",
              table(["`cambrain run ... --no-rerun`", f"steps per CPU-s after start-up "
                     f"({steps:,} steps)", "start-up, CPU s", f"{SHORT} steps, wall s",
                     "peak memory, MiB"], rows)]

@@ -4,7 +4,7 @@ The growth exponent is the least-squares slope of log(cost) against log(size): 1
 linear, 0 flat. Costs are CPU time (``time.process_time``), medians over interleaved
 rounds of the sizes of one table.
 
-    python benchmarks/bench_scaling.py [--quick]
+    python -m benchmarks.bench_scaling [--quick]
 """
 
 from __future__ import annotations
@@ -108,7 +108,7 @@ def report(quick: bool = False, masm_costs: Sequence[tuple[int, float]] = ()) ->
     spaces = [(12, 12), (32, 32), (12, 12, 12)] if quick else [
         (12, 12), (24, 24), (32, 32), (48, 48), (64, 64), (12, 12, 12), (16, 16, 16),
         (24, 24, 24)]
-    parts = [f"Measured by `python benchmarks/bench_scaling.py`: {machine()}.", "",
+    parts = [f"Measured by `python -m benchmarks.bench_scaling`: {machine()}.", "",
              robots(ns, rounds, budget), "", obstacles(ks, rounds, budget), "",
              ca_sizes(spaces, rounds, budget)]
     if masm_costs:

@@ -6,7 +6,7 @@ numbers are the link's and the protocol's, not a process start. Computed: the by
 step puts on the line (commands and replies, worst-case values) and, at 10 bits per byte
 (8N1), the highest control rate a 9600 and a 38400 baud line can carry.
 
-    python benchmarks/bench_serial.py [--steps N]
+    python -m benchmarks.bench_serial [--steps N]
 """
 
 from __future__ import annotations

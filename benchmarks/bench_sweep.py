@@ -1,7 +1,7 @@
 """Sweep throughput: runs per minute in-process, on a local pool of 2 workers and on a
 2-worker Dask ``LocalCluster``, measured side by side in one run.
 
-    python benchmarks/bench_sweep.py [--json] [--seeds 4] [--steps 1000] [--rounds 3]
+    python -m benchmarks.bench_sweep [--json] [--seeds 4] [--steps 1000] [--rounds 3]
 
 Each round runs the same sweep (``arenas/simple.toml``, ``arbiter.kind`` = masm, priority,
 ``--seeds`` seeds each) once on every executor, in turn (A B C A B C ...), through the
