@@ -23,7 +23,6 @@ if TYPE_CHECKING:
     from .mirror import Mirror
 
 
-
 def _routes(mirror: Mirror | None,
             identity: np.ndarray) -> tuple[np.ndarray | None, int, int]:
     """``kernels.reading_steps``' routes for a module run through ``mirror`` (or not):
