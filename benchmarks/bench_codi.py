@@ -144,7 +144,10 @@ def control_step_work(name: str, how: str):
             ctl.act_reading(values, identity, mirror)
         elif how == "steps":
             stimulus = ctl.stimulus_one(values)
-            ctl.act_one(stimulus, mirror.perm if mirror.flipped_one(stimulus) else identity)
+            if mirror.flipped_one(stimulus):
+                ctl.act_one(stimulus, mirror.perm)[::-1]
+            else:
+                ctl.act_one(stimulus, identity)
         else:
             mirror.act(ctl, values[None, :])
         return float(cells)

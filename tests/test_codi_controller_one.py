@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import attrs
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -153,3 +154,19 @@ def test_act_reading_counts_a_tie_as_the_left_side():
         got = fast.act_reading(ahead, np.arange(8), mirror)
         assert got == ref.act_one(ref.stimulus_one(ahead), np.arange(8))
         assert got == plain.act_reading(ahead, np.arange(8))  # as with no mirror at all
+
+
+def test_one_robots_readings_and_routes_are_checked_before_the_kernels_index_them():
+    """The kernels do not check bounds: a reading of another length, or an identity or
+    mirror permutation that is not one index per input, is refused by name."""
+    fast, _ = pair("avoid_obstacle", "ir")
+    for values in (np.zeros(7, np.int64), np.zeros(9, np.int64), np.zeros((1, 8), np.int64)):
+        with pytest.raises(ValueError, match=r"shape \(8,\)"):
+            fast.act_reading(values, np.arange(8))
+        with pytest.raises(ValueError, match=r"shape \(8,\)"):
+            fast.stimulus_one(values)
+    for identity in (np.arange(7), np.arange(1, 9)):
+        with pytest.raises(ValueError, match="identity must list 8 input indices"):
+            fast.act_reading(np.zeros(8, np.int64), identity)
+    assert fast.act_reading(np.zeros(8, np.int64), np.arange(8)) == \
+        pair("avoid_obstacle", "ir")[0].act_one(np.zeros(8), np.arange(8))

@@ -167,3 +167,21 @@ def test_the_fused_engine_keeps_its_arrays_apart_in_a_page():
         n = int(rng.integers(1, 4))
         net.step(n, rng.random((n, 100, net.n_inputs)) < 0.5)
         assert len(set(starts())) == 8
+
+
+def test_accumulators_set_in_another_memory_order_are_stepped_in_place():
+    """The compiled engines step flat views of the accumulators: a state set from an array
+    in another memory order must still be the one they update."""
+    rng = np.random.default_rng(0)
+    space, P = (8, 8), 3
+    grown = grow(random_chromosomes(rng, P, space, 0.4), IOMapping.default(space), torus=True)
+    nets = [Network(grown), CompiledNetwork(grown), FusedNetwork(grown)]
+    acc = np.ascontiguousarray(rng.integers(-8, 2, (*space, P))).transpose(2, 0, 1)
+    for net in nets:
+        net.set_state(accumulators=acc)
+    for _ in range(3):
+        spikes = rng.random((6, P, 8)) < 0.5
+        fired = [net.step(6, spikes) for net in nets]
+        for other in (1, 2):
+            assert (fired[other] == fired[0]).all()
+            assert_same_state(nets[other], nets[0])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from cambrain.core import MotorCommand
@@ -22,6 +24,10 @@ def test_going_straight_commands_its_speed_and_follows_a_new_speed():
     g.speed = -30.0  # attrs converts and validates on assignment
     assert g.act(percept(20.0)) == MotorCommand(-30.0, -30.0)
     assert g == GoStraight(speed=-30.0)  # the cached command is not part of equality
+    g.speed = 0.0
+    g.act(percept(20.0))
+    g.speed = -0.0  # equal to 0.0, but a new value: its sign reaches the wheels
+    assert math.copysign(1.0, g.act(percept(20.0)).left) == -1.0
 
 
 def test_recharge_stops_until_full_then_leaves_until_below_resume():

@@ -23,12 +23,16 @@ if TYPE_CHECKING:
     from .mirror import Mirror
 
 
-def _routes(mirror: Mirror | None,
-            identity: np.ndarray) -> tuple[np.ndarray | None, int, int]:
+def _routes(mirror: Mirror | None, identity: np.ndarray,
+            n: int) -> tuple[np.ndarray | None, int, int]:
     """``kernels.reading_steps``' routes for a module run through ``mirror`` (or not):
     (the right side's sensors, the left's, ``identity``, the mirror's permutation in one
     array, or None where the mirror's sides must be summed by numpy; the two sides'
-    sizes)."""
+    sizes); ``n`` inputs."""
+    for name, perm in (("identity", identity), ("mirror.perm", getattr(mirror, "perm", None))):
+        if perm is not None and (np.shape(perm) != (n,) or not np.all(
+                (np.asarray(perm) >= 0) & (np.asarray(perm) < n))):
+            raise ValueError(f"{name} must list {n} input indices in 0..{n - 1}, got {perm}")
     if mirror is None:
         return np.concatenate([identity, identity]).astype(np.int64), 0, 0
     if mirror.side_indices is None:
@@ -90,6 +94,7 @@ class Controller:
         self._phase_one = self._phase[0] if self.population else None  # act_one's, in place
         self._uniforms = np.empty((self.io.steps_per_action, len(self.io.inputs)))
         self._routes: tuple | None = None  # see act_reading
+        self._one_shape = (len(self.io.inputs),)
         self._speed = np.full(6, np.nan)  # act_reading's speeds, and what maps counts to them
         self._rng = rng
         self.last_counts[:] = 0
@@ -97,6 +102,7 @@ class Controller:
     def stimulus_one(self, values: np.ndarray) -> np.ndarray:
         """``reading.stimulus`` of one robot's values ``[n_inputs]`` (a fresh array), by a
         compiled call instead of five array calls."""
+        self._check_one(values)
         out = np.empty(len(self.io.inputs))
         spec = self.reading
         kernels.stimulus_of(values, spec.low, spec.high, spec.salient == "high", out)
@@ -124,19 +130,22 @@ class Controller:
     def act_reading(self, values: np.ndarray, identity: np.ndarray,
                     mirror: Mirror | None = None) -> tuple[float, float]:
         """One robot's wheel speeds (left, right) from its raw reading ``values
-        [n_inputs]``, run through ``mirror`` if given, else with input i taking value
-        ``identity[i]``: :meth:`stimulus_one`, ``mirror.flipped_one`` and :meth:`act_one`
-        (the wheels swapped back when flipped) in one compiled call, with the same
-        speeds, counts and phases and the same uniforms drawn
-        (``tests/test_codi_controller_one.py``). What a scenario's CoDi behaviour calls
-        every step it acts: a 12 x 12 module's control step is then mostly its
-        signalling (docs/performance.md)."""
+        [n_inputs]``: input i takes value ``identity[i]``, or, when ``mirror`` is given
+        and says the right side is the more stimulated, ``mirror.perm[i]`` with the
+        wheels swapped back. That is :meth:`stimulus_one`, ``mirror.flipped_one`` and
+        :meth:`act_one` in one compiled call, with the same speeds, counts and phases and
+        the same uniforms drawn (``tests/test_codi_controller_one.py``); what a
+        scenario's CoDi behaviour calls every step it acts (docs/performance.md).
+        ``identity`` and ``mirror`` are read when first seen, keyed by the objects: pass
+        new ones to change them, not the same ones edited in place."""
+        self._check_one(values)
         io, net = self.io, self.network
         steps = io.steps_per_action
         bernoulli = io.coding == "bernoulli"
         routes = self._routes
         if routes is None or routes[0] is not mirror or routes[1] is not identity:
-            routes = self._routes = (mirror, identity, *_routes(mirror, identity))
+            routes = self._routes = (mirror, identity,
+                                     *_routes(mirror, identity, self._one_shape[0]))
         if (routes[2] is None or not (bernoulli or io.coding == "deterministic")
                 or (bernoulli and self._rng is None) or not hasattr(net, "one_step_ready")
                 or not net.one_step_ready(steps)):  # step by step, as act_one falls back
@@ -157,6 +166,13 @@ class Controller:
                          self._uniforms, bernoulli, steps, counts, speed)
         self.last_counts = counts
         return speed.item(0), speed.item(1)
+
+    def _check_one(self, values: np.ndarray) -> None:
+        """One robot's raw reading must be an array of one value per input (the kernels
+        index by it, unchecked)."""
+        if getattr(values, "shape", None) != self._one_shape:
+            raise ValueError(f"one robot's readings must be an array of shape "
+                             f"{self._one_shape}, got {np.shape(values)}")
 
     def _speeds_one(self, counts: np.ndarray, steps: int) -> tuple[float, float]:
         """``IOMapping.speeds`` of one robot's output counts, in floats; the counts are

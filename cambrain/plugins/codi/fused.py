@@ -86,9 +86,10 @@ class FusedNetwork(Network):
         return unpack(out, self.population, axis=1)
 
     def _stagger_state(self) -> None:
-        """The channels, their second buffers and the accumulator planes, each at its own
-        place in a page (see :data:`_STAGGER`), copied there again when a reset or
-        ``set_state`` has replaced them."""
+        """The channels, their second buffers and the accumulators (the five planes of
+        one array), each array starting at its own place in a page (see
+        :data:`_STAGGER`), copied there again when a reset or ``set_state`` has replaced
+        them."""
         state = (self._E, self._I, self._acc)
         if getattr(self, "_staggered", None) is not None and \
                 all(a is b for a, b in zip(state, self._staggered, strict=True)):

@@ -162,4 +162,6 @@ class GatherNetwork:
             i = np.asarray(inhibitory, bool).reshape(P, -1)
             self._code[:, :-1] = (self._code[:, :-1] & ~INH) | (i * INH)
         if accumulators is not None:
-            self._acc = checked_accumulators(accumulators).reshape(P, -1).astype(np.int8)
+            # C order: the compiled engines step flat views of it (a copy would be lost)
+            self._acc = np.ascontiguousarray(
+                checked_accumulators(accumulators).reshape(P, -1), dtype=np.int8)

@@ -81,6 +81,6 @@ class GoStraight:
 
     def act(self, percept: Percept) -> MotorCommand:
         command = self._command
-        if command is None or command.left != self.speed:
-            command = self._command = MotorCommand(self.speed, self.speed)
+        if command is None or command.left is not self.speed:  # the very float (so -0.0
+            command = self._command = MotorCommand(self.speed, self.speed)  # stays -0.0)
         return command
