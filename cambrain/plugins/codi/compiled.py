@@ -23,7 +23,7 @@ class CompiledNetwork(GatherNetwork):
 
     def __init__(self, grown: Grown, threshold: int = 2) -> None:
         super().__init__(grown, threshold)
-        self._one_key: tuple[int, int, int] | None = None  # see _one_buffers
+        self._one_key: int | None = None  # see _one_buffers
         self._flat_views: tuple[np.ndarray, ...] | None = None  # see _flat
         P, N = self.population, self._n
         cell_base = (np.arange(P) * (N + 1))[:, None]
@@ -120,16 +120,13 @@ class CompiledNetwork(GatherNetwork):
         return views[2], views[3]
 
     def _one_buffers(self, n: int) -> tuple[np.ndarray, ...]:
-        """coded_step's scratch for ``n`` steps and flat views of the state, made again only
-        when ``n`` or the state arrays change (a run's module calls it every time it acts:
-        making them cost about a fifth of the call)."""
-        key = (n, id(self._code), id(self._acc))
-        if self._one_key != key:
+        """coded_step's scratch for ``n`` steps, made again only when ``n`` changes (a
+        run's module calls it every time it acts), and the flat views of :meth:`_flat`."""
+        if self._one_key != n:
             self._one = (np.empty((n, len(self._in_flat)), bool),
-                         np.empty((n, self.n_outputs), bool),
-                         self._code.reshape(-1), self._acc.reshape(-1))
-            self._one_key = key
-        return self._one
+                         np.empty((n, self.n_outputs), bool))
+            self._one_key = n
+        return (*self._one, *self._flat())
 
     def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:
         """``n`` synchronous steps; ``inputs`` ``bool [n, P, n_in]`` or None (silent);

@@ -30,8 +30,8 @@ def _routes(mirror: Mirror | None, identity: np.ndarray,
     array, or None where the mirror's sides must be summed by numpy; the two sides'
     sizes); ``n`` inputs."""
     for name, perm in (("identity", identity), ("mirror.perm", getattr(mirror, "perm", None))):
-        if perm is not None and (np.shape(perm) != (n,) or not np.all(
-                (np.asarray(perm) >= 0) & (np.asarray(perm) < n))):
+        index = None if perm is None else np.asarray(perm)
+        if index is not None and (index.shape != (n,) or not np.all((index >= 0) & (index < n))):
             raise ValueError(f"{name} must list {n} input indices in 0..{n - 1}, got {perm}")
     if mirror is None:
         return np.concatenate([identity, identity]).astype(np.int64), 0, 0
@@ -73,6 +73,7 @@ class Controller:
             raise ValueError(f"max_speed must be a number > 0, got {max_speed!r}")
         self.population = grown.population
         self.last_counts = np.zeros((self.population, self.network.n_outputs), np.int64)
+        self._one_shape = (len(self.io.inputs),)  # one robot's reading
         self.reset()
 
     @classmethod
@@ -94,7 +95,6 @@ class Controller:
         self._phase_one = self._phase[0] if self.population else None  # act_one's, in place
         self._uniforms = np.empty((self.io.steps_per_action, len(self.io.inputs)))
         self._routes: tuple | None = None  # see act_reading
-        self._one_shape = (len(self.io.inputs),)
         self._speed = np.full(6, np.nan)  # act_reading's speeds, and what maps counts to them
         self._rng = rng
         self.last_counts[:] = 0
@@ -115,9 +115,7 @@ class Controller:
         same uniforms from the same rng; ``tests/test_codi_controller_one.py``)."""
         io, net = self.io, self.network
         steps = io.steps_per_action
-        unseeded = io.coding == "bernoulli" and self._rng is None  # act's error says so
-        if (io.coding not in ("deterministic", "bernoulli") or unseeded
-                or not hasattr(net, "one_step_ready") or not net.one_step_ready(steps)):
+        if not self._compiled_one():
             return tuple(self._act_stimulus(stimulus[perm][None, :])[0].tolist())
         uniforms = None
         if io.coding == "bernoulli":  # spike_trains draws (steps, 1, n): the same numbers,
@@ -146,9 +144,7 @@ class Controller:
         if routes is None or routes[0] is not mirror or routes[1] is not identity:
             routes = self._routes = (mirror, identity,
                                      *_routes(mirror, identity, self._one_shape[0]))
-        if (routes[2] is None or not (bernoulli or io.coding == "deterministic")
-                or (bernoulli and self._rng is None) or not hasattr(net, "one_step_ready")
-                or not net.one_step_ready(steps)):  # step by step, as act_one falls back
+        if routes[2] is None or not self._compiled_one():  # step by step, as act_one does
             stimulus = self.stimulus_one(values)
             if mirror is not None and mirror.flipped_one(stimulus):
                 right, left = self.act_one(stimulus, mirror.perm)
@@ -166,6 +162,18 @@ class Controller:
                          self._uniforms, bernoulli, steps, counts, speed)
         self.last_counts = counts
         return speed.item(0), speed.item(1)
+
+    def _compiled_one(self) -> bool:
+        """Whether one robot's control step can be one compiled call: a coding the
+        kernels know, an rng for Bernoulli trials (else the array path says what is
+        wrong), and a network ready for it (one module, no state set by hand)."""
+        io, net = self.io, self.network
+        if io.coding == "bernoulli":
+            if self._rng is None:
+                return False
+        elif io.coding != "deterministic":
+            return False
+        return hasattr(net, "one_step_ready") and net.one_step_ready(io.steps_per_action)
 
     def _check_one(self, values: np.ndarray) -> None:
         """One robot's raw reading must be an array of one value per input (the kernels

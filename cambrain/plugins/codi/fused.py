@@ -43,6 +43,7 @@ class FusedNetwork(Network):
     def __init__(self, grown: Grown, threshold: int = 2) -> None:
         super().__init__(grown, threshold)
         N, W = math.prod(grown.space), self.words
+        self._staggered: tuple[np.ndarray, ...] | None = None  # see _stagger_state
         index = np.arange(N).reshape(1, *grown.space)
         nb = Neighbours(grown.ndim, grown.torus)
         self._neighbour = np.ascontiguousarray(np.stack(
@@ -91,7 +92,7 @@ class FusedNetwork(Network):
         :data:`_STAGGER`), copied there again when a reset or ``set_state`` has replaced
         them."""
         state = (self._E, self._I, self._acc)
-        if getattr(self, "_staggered", None) is not None and \
+        if self._staggered is not None and \
                 all(a is b for a, b in zip(state, self._staggered, strict=True)):
             return
         self._E, self._I, self._acc = (_apart(a, k) for k, a in enumerate(state, 4))
