@@ -9,13 +9,15 @@ contender and round, the contenders back to back in every round (A B C D A B C D
 - in-process, chunk by chunk: the GA's path for a task that evaluates one chunk at a time
   (what ``cambrain evolve`` did before generations were batched; the peer);
 - in-process, one batch: ``cambrain evolve`` now (``CoDiTask.evaluate_many``);
+- in-process, one batch on the kinematic physics engine (``--param physics=kinematic``:
+  another version of the task, so other fitness values);
 - a local process pool of 2 workers, one group of chunks each;
 - a Dask ``LocalCluster`` of 2 worker processes on loopback, the same.
 
-Every contender must give the same fitness values (checked). In-process contenders report
-evaluations per CPU-second and per wall second; the parallel ones per wall second (their
-work is in other processes), with the per-round speed-up over the in-process batch and the
-machine's load.
+Every contender on chipmunk must give the same fitness values (checked). In-process
+contenders report evaluations per CPU-second and per wall second; the parallel ones per
+wall second (their work is in other processes), with the per-round speed-up over the
+in-process batch and the machine's load.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ def report(quick: bool = False, population: int = 40, steps: int | None = None,
     steps = steps or (100 if quick else SHIPPED["steps"])
     rounds = rounds or (2 if quick else 3)
     task = AvoidObstacle(**{**SHIPPED, "steps": steps})
+    kinematic = AvoidObstacle(**{**SHIPPED, "steps": steps, "physics": "kinematic"})
     genomes = task.random_genomes(np.random.default_rng(0), population)
     from distributed import LocalCluster
 
@@ -68,6 +71,7 @@ def report(quick: bool = False, population: int = 40, steps: int | None = None,
         contenders = {
             "in-process, chunk by chunk (peer)": (ChunkByChunk(task), inline),
             "in-process, one batch": (task, inline),
+            "in-process, one batch, physics = kinematic": (kinematic, inline),
             "process pool, 2 workers": (task, pool),
             "Dask LocalCluster, 2 workers": (task, dask),
         }
@@ -80,7 +84,9 @@ def report(quick: bool = False, population: int = 40, steps: int | None = None,
                 c0, w0 = time.process_time(), time.perf_counter()
                 fitness = evaluate_population(t, genomes, r, 8, ex)
                 c, w = time.process_time() - c0, time.perf_counter() - w0
-                if reference is None:
+                if t is kinematic:
+                    pass  # another version of the task
+                elif reference is None:
                     reference = fitness
                 elif not np.array_equal(fitness, reference):
                     raise AssertionError(f"{name} gave other fitness values")
@@ -103,7 +109,8 @@ def report(quick: bool = False, population: int = 40, steps: int | None = None,
         f"{machine()}. One generation of `avoid_obstacle` at the shipped settings "
         f"(population {population}, chunks of 8, {task.starts} starts x {steps} steps, "
         f"motion noise, mirrored, Bernoulli spikes) per contender and round, {rounds} "
-        f"rounds after a warm-up; the same fitness values on every contender (checked).",
+        f"rounds after a warm-up; the same fitness values on every contender on chipmunk "
+        f"(checked).",
         "",
         table(["executor", "evaluations per CPU-s", "per wall-s",
                "x chunk by chunk (CPU) / x one batch (wall), per round"], rows),

@@ -4,14 +4,16 @@ One robot in the arena of arenas/simple.toml (8 IR sensors x 3 rays, 8 light sen
 noise as in the scenario, 8 physics substeps, random wheel commands held for 10 steps):
 
 * ``KheperaBackend`` (full Percept, battery, regions: what a run steps), with the compiled
-  sensing (as a run with CoDi modules or MASM has it from its first step);
+  sensing (as a run with CoDi modules or MASM has it from its first step), on chipmunk
+  (the default) and on the kinematic engine (``physics = "kinematic"``);
 * ``KheperaBatch`` n=1 with the compiled sensing and with the numpy sensing engine (the
   kernels' reference; the difference is what the kernels bought);
 * a plain Python loop over pymunk with the same rays, light law and substeps
   (:mod:`benchmarks.peers`).
 
-Batches of 10, 100 and 1000 robots (robot-steps per second), compiled against numpy
-sensing; kheperax (JAX) cannot run here and is quoted. ``python -m benchmarks.bench_khepera``
+Batches of 10, 100 and 1000 robots (robot-steps per second): chipmunk and the kinematic
+engine with the compiled sensing, and chipmunk with numpy sensing (the kernels'
+reference); kheperax (JAX) cannot run here and is quoted. ``python -m benchmarks.bench_khepera``
 """
 
 from __future__ import annotations
@@ -40,11 +42,13 @@ def scenario():
     return load_scenario(SCENARIO)
 
 
-def batch_work(n: int, numpy_sensing: bool = False, arena=None, seed: int = 0):
+def batch_work(n: int, numpy_sensing: bool = False, arena=None, seed: int = 0,
+               physics: str = "chipmunk"):
     """A stepping closure for a batch of ``n`` robots: 10 steps per call."""
     sc = scenario()
     arena = arena or sc.arena
-    batch = KheperaBatch(arena, n, dt=sc.dt, noise=sc.backend.params.get("noise"), seed=seed)
+    batch = KheperaBatch(arena, n, dt=sc.dt, noise=sc.backend.params.get("noise"), seed=seed,
+                         physics=physics)
     if numpy_sensing:
         batch.sensing = NumpySensing(batch.world, batch.ir_model)
     else:  # the kernels from the first step (by default one robot starts on numpy)
@@ -55,9 +59,9 @@ def batch_work(n: int, numpy_sensing: bool = False, arena=None, seed: int = 0):
     return stepping(batch.step, commands, 10, 10.0 * n)
 
 
-def backend_work():
+def backend_work(physics: str = "chipmunk"):
     sc = scenario()
-    backend = KheperaBackend(sc.arena, sc.robot, sc.dt, **sc.backend.params)
+    backend = KheperaBackend(sc.arena, sc.robot, sc.dt, **sc.backend.params, physics=physics)
     backend.batch.sensing.compiled = True  # as in a run whose CoDi or MASM loaded numba
     backend.reset(0)
     rng = np.random.default_rng(1)
@@ -85,11 +89,13 @@ def plain_work():
 
 def one_robot(rounds: int, budget: float) -> str:
     res = interleave({"plain": plain_work(), "backend": backend_work(),
+                      "kinematic": backend_work("kinematic"),
                       "batch": batch_work(1), "batch_numpy": batch_work(1, True)},
                      rounds, budget)
     plain = res["plain"]
     rows = []
     for key, label in [("backend", "`KheperaBackend` (what a run steps)"),
+                       ("kinematic", "`KheperaBackend`, physics = kinematic"),
                        ("batch", "`KheperaBatch` n=1, compiled sensing"),
                        ("batch_numpy", "`KheperaBatch` n=1, numpy sensing (reference)"),
                        ("plain", "plain pymunk loop (peer)")]:
@@ -116,16 +122,19 @@ def crowded_arena(boxes: int, seed: int = 0):
 def batches(sizes: list[int], rounds: int, budget: float) -> str:
     rows = []
     for n in sizes:
-        res = interleave({"compiled": batch_work(n), "numpy": batch_work(n, True)},
-                         rounds, budget)
-        c, r = res["compiled"], res["numpy"]
+        res = interleave({"compiled": batch_work(n), "numpy": batch_work(n, True),
+                          "kinematic": batch_work(n, physics="kinematic")}, rounds, budget)
+        c, r, k = res["compiled"], res["numpy"], res["kinematic"]
         anchor = KHEPERAX_CPU.get(n)
-        rows.append([f"{n} robots", span(c.cpu_rates, num), span(c.wall_rates, num),
-                     span(r.cpu_rates, num), span(ratios(c, r), ratio),
-                     "" if anchor is None else f"{num(anchor)} ({c.cpu / anchor:.2f}x)"])
-    return table(["batch, simple.toml arena", "compiled robot-steps per CPU-s",
-                  "per wall-s", "numpy sensing per CPU-s", "x numpy (per round)",
-                  "kheperax per CPU-s (quoted)"], rows)
+        rows.append([f"{n} robots", span(c.cpu_rates, num), span(r.cpu_rates, num),
+                     span(k.cpu_rates, num), span(k.wall_rates, num),
+                     span(ratios(k, c), ratio),
+                     "" if anchor is None else
+                     f"{num(anchor)} ({c.cpu / anchor:.2f}x, {k.cpu / anchor:.2f}x)"])
+    return table(["batch, simple.toml arena", "chipmunk, robot-steps per CPU-s",
+                  "chipmunk, numpy sensing", "kinematic, per CPU-s", "kinematic, per wall-s",
+                  "kinematic x chipmunk (per round)",
+                  "kheperax per CPU-s, quoted (chipmunk x, kinematic x)"], rows)
 
 
 def report(quick: bool = False) -> str:

@@ -41,11 +41,13 @@ PROBE = ("import atexit, runpy, sys\n"
          "runpy.run_module('cambrain.cli', run_name='__main__')\n")
 
 
-def run_cli(tree: Path, scenario: str, steps: int) -> tuple[float, float, float, str]:
-    """(CPU s, wall s, peak MiB, stdout) of one ``cambrain run`` in a fresh interpreter."""
+def run_cli(tree: Path, scenario: str, steps: int,
+            extra: tuple[str, ...] = ()) -> tuple[float, float, float, str]:
+    """(CPU s, wall s, peak MiB, stdout) of one ``cambrain run`` in a fresh interpreter;
+    ``extra``: more command-line arguments (``--set KEY=VALUE``)."""
     env = dict(os.environ, PYTHONPATH=str(tree))
     cmd = [sys.executable, "-c", PROBE, "run", str(tree / "arenas" / scenario),
-           "--no-rerun", "--steps", str(steps)]
+           "--no-rerun", "--steps", str(steps), *extra]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     done = subprocess.run(cmd, env=env, cwd="/", capture_output=True, text=True)
@@ -60,13 +62,14 @@ def run_cli(tree: Path, scenario: str, steps: int) -> tuple[float, float, float,
     return cpu, wall, peak / 1024.0, done.stdout
 
 
-def measure(contenders: dict[str, tuple[Path, str]], steps: int, rounds: int) -> dict:
+def measure(contenders: dict[str, tuple], steps: int, rounds: int) -> dict:
+    """``contenders``: name -> (tree, scenario[, extra arguments])."""
     res = {k: {"rate": [], "startup": [], "startup_wall": [], "peak": [], "out": ""}
            for k in contenders}
     for _ in range(rounds):
-        for key, (tree, scenario) in contenders.items():
-            short_cpu, short_wall, _, _ = run_cli(tree, scenario, SHORT)
-            long_cpu, _, peak, out = run_cli(tree, scenario, steps)
+        for key, (tree, scenario, *extra) in contenders.items():
+            short_cpu, short_wall, _, _ = run_cli(tree, scenario, SHORT, *extra)
+            long_cpu, _, peak, out = run_cli(tree, scenario, steps, *extra)
             rate = (steps - SHORT) / (long_cpu - short_cpu)
             r = res[key]
             r["rate"].append(rate)
@@ -84,6 +87,8 @@ def summary(out: str) -> str:
 
 def report(steps: int = 20000, rounds: int = 3, compare: Path | None = None) -> str:
     contenders = {"simple.toml (MASM + CoDi)": (ROOT, "simple.toml"),
+                  "simple.toml, physics = kinematic": (
+                      ROOT, "simple.toml", ("--set", "backend.physics=kinematic")),
                   "simple-programmed.toml (peer)": (ROOT, "simple-programmed.toml")}
     if compare is not None:
         contenders[f"simple.toml, {compare}"] = (compare, "simple.toml")
@@ -99,9 +104,13 @@ def report(steps: int = 20000, rounds: int = 3, compare: Path | None = None) -> 
              table(["`cambrain run ... --no-rerun`", f"steps per CPU-s after start-up "
                     f"({steps:,} steps)", "start-up, CPU s", f"{SHORT} steps, wall s",
                     "peak memory, MiB"], rows)]
+    default = summary(res["simple.toml (MASM + CoDi)"]["out"])
+    same = summary(res["simple.toml, physics = kinematic"]["out"]) == default
+    lines += ["", f"The {steps:,}-step summaries on the two physics engines are "
+                  f"{'identical' if same else 'different'} (simple.toml's robot never "
+                  f"touches a wall, and in free space the engines agree to rounding)."]
     if compare is not None:
-        same = summary(res[f"simple.toml, {compare}"]["out"]) == \
-            summary(res["simple.toml (MASM + CoDi)"]["out"])
+        same = summary(res[f"simple.toml, {compare}"]["out"]) == default
         lines += ["", f"The {steps:,}-step summaries of both trees are "
                       f"{'identical' if same else 'DIFFERENT'}."]
     return "\n".join(lines)

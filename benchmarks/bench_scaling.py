@@ -36,8 +36,9 @@ def robots(ns: Sequence[int], rounds: int, budget: float) -> str:
     """Cost per control step of a batch: crowded (all in simple.toml's room; robots never
     collide with each other) and sparse (a room grown so that each robot has as much floor
     as one in simple.toml, its obstacles repeated on a grid, its one lamp kept: the light
-    law visits every lamp for each robot's nearest-lamp distance)."""
-    rows, crowded, sparse = [], [], []
+    law visits every lamp for each robot's nearest-lamp distance), on chipmunk; and sparse on
+    the kinematic engine."""
+    rows, crowded, sparse, kinematic = [], [], [], []
     base = bench_khepera.scenario().arena
     for n in ns:
         side = math.ceil(math.sqrt(n))
@@ -48,15 +49,22 @@ def robots(ns: Sequence[int], rounds: int, budget: float) -> str:
                            for o in base.obstacles),
                      base.lamps)
         res = interleave({"crowded": bench_khepera.batch_work(n),
-                          "sparse": bench_khepera.batch_work(n, arena=room)}, rounds, budget)
+                          "sparse": bench_khepera.batch_work(n, arena=room),
+                          "kinematic": bench_khepera.batch_work(n, arena=room,
+                                                                physics="kinematic")},
+                         rounds, budget)
         c, s = per_unit(res, "crowded") * n, per_unit(res, "sparse") * n  # us per step
+        k = per_unit(res, "kinematic") * n
         crowded.append(c)
         sparse.append(s)
-        rows.append([str(n), f"{c:,.0f}", f"{c / n:.2f}", f"{s:,.0f}", f"{s / n:.2f}"])
+        kinematic.append(k)
+        rows.append([str(n), f"{c:,.0f}", f"{c / n:.2f}", f"{s:,.0f}", f"{s / n:.2f}",
+                     f"{k:,.0f}", f"{k / n:.2f}"])
     rows.append(["growth exponent", f"{slope(ns, crowded):.2f}", "", f"{slope(ns, sparse):.2f}",
-                 ""])
+                 "", f"{slope(ns, kinematic):.2f}", ""])
     return table(["robots", "crowded: us per step", "us per robot-step",
-                  "sparse: us per step", "us per robot-step"], rows)
+                  "sparse: us per step", "us per robot-step",
+                  "sparse, kinematic: us per step", "us per robot-step"], rows)
 
 
 def obstacles(ks: Sequence[int], rounds: int, budget: float, n: int = 10) -> str:

@@ -32,8 +32,9 @@ def test_the_registry_gives_the_batched_khepera_with_the_single_backends_spec():
         assert np.array_equal(x.poses, y.poses)
 
 
-def test_robot_i_of_a_batch_is_a_single_robot_with_its_seed():
-    batch = make_batched("khepera", arena=ARENA, noise=NOISE)
+@pytest.mark.parametrize("physics", ["chipmunk", "kinematic"])
+def test_robot_i_of_a_batch_is_a_single_robot_with_its_seed(physics):
+    batch = make_batched("khepera", arena=ARENA, noise=NOISE, physics=physics)
     rng = np.random.default_rng(4)
     starts = batch.free_poses(3, rng, clearance=20.0)
     seeds = [11, 12, 13]
@@ -41,7 +42,7 @@ def test_robot_i_of_a_batch_is_a_single_robot_with_its_seed():
     step = batch.reset(starts, seeds)
     steps = [step := batch.step(c) for c in commands]
     x, y, heading = starts[1]
-    single = KheperaBackend(ARENA, RobotSpec(x, y, heading), noise=NOISE)
+    single = KheperaBackend(ARENA, RobotSpec(x, y, heading), noise=NOISE, physics=physics)
     single.reset(seeds[1])
     for c, s in zip(commands, steps, strict=True):
         p = single.step(MotorCommand(*c[1]))
@@ -68,14 +69,16 @@ def test_a_reset_may_change_the_number_of_robots():
 def test_bad_parameters_are_refused_when_the_batch_is_made():
     with pytest.raises(ValueError, match=r"noise\.bogus"):
         make_batched("khepera", arena=ARENA, noise={"bogus": 1})
+    with pytest.raises(ValueError, match=r"physics.*'chipmunk', 'kinematic'"):
+        make_batched("khepera", arena=ARENA, physics="box2d")
 
 
 
-def _single_run(start, seed, commands):
+def _single_run(start, seed, commands, physics="chipmunk"):
     """Observations of a fresh single robot from ``start`` with ``seed`` driven by
     ``commands`` [T, 2]: the reset's, then each step's (ir, light, pose, collided)."""
     x, y, heading = start
-    single = KheperaBackend(ARENA, RobotSpec(x, y, heading), noise=NOISE)
+    single = KheperaBackend(ARENA, RobotSpec(x, y, heading), noise=NOISE, physics=physics)
     out = [single.reset(seed)]
     out += [single.step(MotorCommand(*c)) for c in commands]
     return [(p.readings["ir"], p.readings["light"], [p.pose.x, p.pose.y, p.pose.heading],
@@ -90,13 +93,14 @@ def _same(row, step, i):
     assert collided == step.facts["collided"][i]
 
 
-@pytest.mark.parametrize(("n", "reset_at"), [(3, 37), (6, 64), (6, 100)])
-def test_a_reset_of_some_robots_leaves_the_others_alone(n, reset_at):
+@pytest.mark.parametrize(("n", "reset_at", "physics"), [
+    (3, 37, "chipmunk"), (6, 64, "chipmunk"), (6, 100, "chipmunk"), (6, 64, "kinematic")])
+def test_a_reset_of_some_robots_leaves_the_others_alone(n, reset_at, physics):
     """Robots driven into the walls (so that a reset robot leaves open contacts behind);
     robots 0 and n-1 are reset at ``reset_at`` (mid noise block, at a block's end, after
     one), mid-run: each is then a fresh single robot with its new start and seed, and the
     others are their uninterrupted single runs."""
-    batch = make_batched("khepera", arena=ARENA, noise=NOISE)
+    batch = make_batched("khepera", arena=ARENA, noise=NOISE, physics=physics)
     rng = np.random.default_rng(n)
     starts = batch.free_poses(n, rng, clearance=20.0)
     seeds = list(range(100, 100 + n))
@@ -113,13 +117,13 @@ def test_a_reset_of_some_robots_leaves_the_others_alone(n, reset_at):
     assert first.n == 2 and not first.facts["collided"].any()
     after = [batch.step(c) for c in toward[reset_at:]]
     for j, i in enumerate(np.flatnonzero(reset)):
-        runs = _single_run(new_starts[i], new_seeds[i], toward[reset_at:, i])
+        runs = _single_run(new_starts[i], new_seeds[i], toward[reset_at:, i], physics)
         _same(runs[0], first, j)
         for row, step in zip(runs[1:], after, strict=True):
             _same(row, step, i)
         assert any(s.facts["collided"][i] for s in after)  # it met a wall again
     for i in np.flatnonzero(~reset):
-        runs = _single_run(starts[i], seeds[i], toward[:, i])
+        runs = _single_run(starts[i], seeds[i], toward[:, i], physics)
         for row, step in zip(runs[1:], steps + after, strict=True):
             _same(row, step, i)
 

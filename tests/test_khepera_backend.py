@@ -48,6 +48,7 @@ def test_registered_as_khepera_and_builds_from_simple_toml():
     ({"noise": {"ir": 2.0}}, "noise.ir"), ({"noise": {"sonar": 0.1}}, "unknown noise key"),
     ({"max_speed": -1}, "max_speed"), ({"ir_model": "laser"}, "ir_model"),
     ({"substeps": 0}, "substeps"), ({"wheel_base": float("nan")}, "wheel_base"),
+    ({"physics": "box2d"}, "physics.*'chipmunk', 'kinematic'"),
 ])
 def test_bad_parameters_give_scenario_errors(params, message):
     ctx = BuildContext(ARENA, ROBOT, 0.1, 0, base_dir=".")

@@ -1,8 +1,10 @@
-"""Khepera backend physics: walls are solid, contacts are reported, drive kinematics."""
+"""Khepera backend physics: walls are solid, contacts are reported, drive kinematics; for
+both engines (chipmunk, the default, and the compiled kinematic one)."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -15,15 +17,20 @@ ARENA = Arena(1000.0, 1000.0, obstacles=(
 WORLD = WorldArrays.from_arena(ARENA)
 
 
+@pytest.fixture(params=["chipmunk", "kinematic"])
+def physics(request):
+    return request.param
+
+
 def assert_never_inside(poses: np.ndarray, tolerance: float = 1.0) -> None:
     clearance = WORLD.clearance(poses[:, :2]) - ROBOT_RADIUS
     assert clearance.min() >= -tolerance, f"robot overlaps an obstacle by {-clearance.min()} mm"
 
 
-def test_random_driving_never_enters_obstacles():
+def test_random_driving_never_enters_obstacles(physics):
     rng = np.random.default_rng(0)
     n = 60
-    batch = KheperaBatch(ARENA, n, noise={"wheels": 0.2}, seed=0)
+    batch = KheperaBatch(ARENA, n, noise={"wheels": 0.2}, seed=0, physics=physics)
     obs = batch.reset(random_free_poses(ARENA, n, rng))
     cmd = rng.uniform(-80, 80, (n, 2))
     for step in range(400):
@@ -34,13 +41,13 @@ def test_random_driving_never_enters_obstacles():
     assert obs.collided.any()
 
 
-def test_full_speed_into_walls_and_corners():
+def test_full_speed_into_walls_and_corners(physics):
     # face the four corners and the obstacles, drive flat out for 30 s
     starts = np.array([[100, 100, -3 * np.pi / 4], [900, 100, -np.pi / 4],
                        [900, 900, np.pi / 4], [100, 900, 3 * np.pi / 4],
                        [250, 500, 0.0], [620, 300, 0.0], [630, 80, np.pi / 2],
                        [250, 700, np.pi / 2]])
-    batch = KheperaBatch(ARENA, len(starts), noise=QUIET)
+    batch = KheperaBatch(ARENA, len(starts), noise=QUIET, physics=physics)
     batch.reset(starts)
     for _ in range(300):
         obs = batch.step(np.full((len(starts), 2), 80.0))
@@ -52,13 +59,14 @@ def test_full_speed_into_walls_and_corners():
         assert_never_inside(obs.pose)
 
 
+@pytest.mark.parametrize("engine", ["chipmunk", "kinematic"])
 @settings(max_examples=15, deadline=None)
 @given(st.integers(0, 2**32 - 1),
        st.lists(st.tuples(st.floats(-200, 200), st.floats(-200, 200), st.integers(1, 20)),
                 min_size=1, max_size=8))
-def test_hypothesis_command_sequences_stay_outside(seed, program):
+def test_hypothesis_command_sequences_stay_outside(engine, seed, program):
     rng = np.random.default_rng(seed)
-    batch = KheperaBatch(ARENA, 4, seed=seed)
+    batch = KheperaBatch(ARENA, 4, seed=seed, physics=engine)
     batch.reset(random_free_poses(ARENA, 4, rng, clearance=0.5))
     for left, right, repeat in program:
         for _ in range(repeat):
@@ -66,9 +74,9 @@ def test_hypothesis_command_sequences_stay_outside(seed, program):
             assert_never_inside(obs.pose)
 
 
-def test_collision_reported_when_pushing_a_wall():
+def test_collision_reported_when_pushing_a_wall(physics):
     arena = Arena(1000.0, 1000.0)
-    batch = KheperaBatch(arena, 2, noise=QUIET)
+    batch = KheperaBatch(arena, 2, noise=QUIET, physics=physics)
     batch.reset(np.array([[900.0, 500.0, 0.0], [500.0, 500.0, 0.0]]))
     flags = [batch.step(np.full((2, 2), 60.0)).collided.copy() for _ in range(40)]
     flags = np.array(flags)
@@ -81,8 +89,8 @@ def test_collision_reported_when_pushing_a_wall():
     assert not back[-1]  # backing off ends the contact
 
 
-def test_speed_clamped_to_max_speed():
-    batch = KheperaBatch(Arena(2000.0, 2000.0), 1, noise=QUIET, max_speed=80.0)
+def test_speed_clamped_to_max_speed(physics):
+    batch = KheperaBatch(Arena(2000.0, 2000.0), 1, noise=QUIET, max_speed=80.0, physics=physics)
     batch.reset(np.array([[500.0, 1000.0, 0.0]]))
     obs = batch.step(np.array([[500.0, -500.0]]))
     np.testing.assert_array_equal(obs.wheel_speeds, [[80.0, -80.0]])
@@ -92,17 +100,17 @@ def test_speed_clamped_to_max_speed():
     assert abs(obs.pose[0, 0] - 500.0 - 80.0 * 1.0) < 3.0
 
 
-def test_wheel_noise_bounds():
+def test_wheel_noise_bounds(physics):
     n = 200
-    batch = KheperaBatch(Arena(3000.0, 3000.0), n, noise={"wheels": 0.2}, seed=5)
+    batch = KheperaBatch(Arena(3000.0, 3000.0), n, noise={"wheels": 0.2}, seed=5, physics=physics)
     batch.reset(np.column_stack([np.full(n, 1500.0), np.full(n, 1500.0), np.zeros(n)]))
     ratio = batch.step(np.tile([50.0, -30.0], (n, 1))).wheel_speeds / [50.0, -30.0]
     assert ratio.min() >= 0.8 and ratio.max() < 1.2
     assert ratio.std() > 0.05
 
 
-def test_straight_line_distance_is_v_t():
-    batch = KheperaBatch(Arena(2000.0, 2000.0), 1, noise=QUIET)
+def test_straight_line_distance_is_v_t(physics):
+    batch = KheperaBatch(Arena(2000.0, 2000.0), 1, noise=QUIET, physics=physics)
     heading = 0.6
     batch.reset(np.array([[500.0, 500.0, heading]]))
     for _ in range(50):  # 5 s at 50 mm/s
@@ -113,8 +121,8 @@ def test_straight_line_distance_is_v_t():
     assert abs(obs.pose[0, 2] - heading) < 1e-6
 
 
-def test_opposite_speeds_spin_in_place():
-    batch = KheperaBatch(Arena(2000.0, 2000.0), 1, noise=QUIET, wheel_base=53.0)
+def test_opposite_speeds_spin_in_place(physics):
+    batch = KheperaBatch(Arena(2000.0, 2000.0), 1, noise=QUIET, wheel_base=53.0, physics=physics)
     batch.reset(np.array([[1000.0, 1000.0, 0.0]]))
     total = 0.0
     for _ in range(10):  # 1 s at w = 2 * 20 / 53 rad/s
@@ -125,8 +133,8 @@ def test_opposite_speeds_spin_in_place():
     assert abs(total - 40.0 / 53.0) < 0.02
 
 
-def test_arc_matches_unicycle_kinematics():
-    batch = KheperaBatch(Arena(3000.0, 3000.0), 1, noise=QUIET)
+def test_arc_matches_unicycle_kinematics(physics):
+    batch = KheperaBatch(Arena(3000.0, 3000.0), 1, noise=QUIET, physics=physics)
     batch.reset(np.array([[1500.0, 1500.0, 0.0]]))
     left, right = 30.0, 60.0
     for _ in range(30):

@@ -44,6 +44,9 @@ class CoDiTaskParams(Params):
     scenario: Text | None = None
     mirror: Flag = Field(False, description="train the module as `mirror = true` runs it")
     coding: one_of("deterministic", "bernoulli") = "deterministic"
+    physics: one_of("chipmunk", "kinematic") | None = Field(None, description=(
+        "the batched backend's physics engine (its `physics` parameter; default: the "
+        "backend's own, chipmunk for khepera)"))
 
 
 class AvoidObstacleParams(CoDiTaskParams):

@@ -171,6 +171,8 @@ class CoDiTask:
     coding: str = attrs.field(default="deterministic", validator=_CODI)
     #: the batched backend kind the task trains on (``cambrain plugins`` lists them)
     backend: str = "khepera"
+    #: the backend's ``physics`` parameter; None: its default (chipmunk for khepera)
+    physics: str | None = attrs.field(default=None, validator=_CODI)
 
     name = "codi"
     reading = "ir"
@@ -198,7 +200,7 @@ class CoDiTask:
         must not be resumed as this one."""
         d = attrs.asdict(self)
         for key, default in (("backend", "khepera"), ("mirror", False),
-                             ("coding", "deterministic")):
+                             ("coding", "deterministic"), ("physics", None)):
             if d[key] == default:  # defaults of later versions left out: older checkpoints resume
                 del d[key]
         if d["max_speed"] is None:  # the limit it trains at: the backend's
@@ -221,9 +223,11 @@ class CoDiTask:
         arena = self.arena()
         noise = {"ir": self.noise_ir, "light": self.noise_light, "wheels": 0.0,
                  "translation": self.noise_translation, "rotation": self.noise_rotation}
-        speed = {} if self.max_speed is None else {"max_speed": self.max_speed}
+        options = {} if self.max_speed is None else {"max_speed": self.max_speed}
+        if self.physics is not None:
+            options["physics"] = self.physics
         try:
-            backend = make_batched(self.backend, arena=arena, noise=noise, **speed)
+            backend = make_batched(self.backend, arena=arena, noise=noise, **options)
         except CambrainError as exc:  # an unknown kind: name the parameter
             raise ValueError(f"backend '{self.backend}': {exc}") from None
         return Room(arena, backend, backend.spec())

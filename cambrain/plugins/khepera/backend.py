@@ -37,10 +37,12 @@ class KheperaBackend:
     def __init__(self, arena: Arena, robot: RobotSpec, dt: float = 0.1,
                  noise: params.Noise | Mapping[str, Any] | None = None,
                  max_speed: float = MAX_SPEED, wheel_base: float = WHEEL_BASE,
-                 ir_model: str = "khepera", substeps: int | None = None) -> None:
+                 ir_model: str = "khepera", substeps: int | None = None,
+                 physics: str = "chipmunk") -> None:
         self.arena, self.robot = arena, robot
         self.batch = KheperaBatch(arena, 1, dt=dt, noise=noise, max_speed=max_speed,
-                                  wheel_base=wheel_base, ir_model=ir_model, substeps=substeps)
+                                  wheel_base=wheel_base, ir_model=ir_model, substeps=substeps,
+                                  physics=physics)
         self.max_speed = self.batch.max_speed
         self.start = np.array([[robot.x, robot.y, robot.heading]], float)
         clear = self.batch.world.clearance(self.start[:, :2])[0] - ROBOT_RADIUS
@@ -150,5 +152,6 @@ class KheperaBackend:
             "ir_rays_per_sensor": RAYS_PER_SENSOR,
             "ir_range": self.batch.sensing.ir_range,
             "ir_model": self.batch.ir_model,
+            "physics": self.batch.physics_kind,
         })
         return geo

@@ -32,6 +32,7 @@ import numpy as np
 from cambrain.core.arena import Arena
 
 from . import params
+from .kinematic import KinematicWorld
 from .noise import NoiseStream
 from .physics import DriveWorld
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE
@@ -58,12 +59,14 @@ class BatchObservation:
 
 
 class KheperaBatch:
-    """N Kheperas in one arena and one pymunk space, sensed with vectorised ray casts."""
+    """N Kheperas in one arena, moved by one physics engine (``physics``: a pymunk space,
+    or the compiled kinematic engine), sensed with vectorised ray casts."""
 
     def __init__(self, arena: Arena, n: int, dt: float = 0.1,
                  noise: params.Noise | Mapping[str, Any] | None = None,
                  max_speed: float = MAX_SPEED, wheel_base: float = WHEEL_BASE,
-                 ir_model: str = "khepera", substeps: int | None = None, seed: int = 0) -> None:
+                 ir_model: str = "khepera", substeps: int | None = None, seed: int = 0,
+                 physics: str = "chipmunk") -> None:
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
             raise ValueError(f"n must be a positive integer, got {n!r}")
         self.arena = arena
@@ -74,6 +77,7 @@ class KheperaBatch:
         self.max_speed = float(params.option("max_speed", max_speed))
         self.wheel_base = float(params.option("wheel_base", wheel_base))
         self.ir_model = params.option("ir_model", ir_model)
+        self.physics_kind = params.option("physics", physics)
         if substeps is None:  # keep each physics substep's travel under MAX_SUBSTEP_TRAVEL
             travel = self.max_speed * (1.0 + self.noise.wheels) * self.dt
             substeps = min(max(1, math.ceil(travel / MAX_SUBSTEP_TRAVEL)), params.MAX_SUBSTEPS)
@@ -82,7 +86,8 @@ class KheperaBatch:
         self.seed = seed
         self.world = WorldArrays.from_arena(arena)
         self.sensing = Sensing(self.world, self.ir_model)
-        self.physics = DriveWorld(self.world, self.n, self.dt, self.wheel_base, self.substeps)
+        engine = DriveWorld if self.physics_kind == "chipmunk" else KinematicWorld
+        self.physics = engine(self.world, self.n, self.dt, self.wheel_base, self.substeps)
         self._noise: NoiseStream | None = None
         self.time = 0.0
 

@@ -31,10 +31,12 @@ class KheperaBatchedBackend:
     def __init__(self, arena: Arena, dt: float = 0.1, seed: int = 0,
                  noise: params.Noise | Mapping[str, Any] | None = None,
                  max_speed: float = MAX_SPEED, wheel_base: float = WHEEL_BASE,
-                 ir_model: str = "khepera", substeps: int | None = None) -> None:
+                 ir_model: str = "khepera", substeps: int | None = None,
+                 physics: str = "chipmunk") -> None:
         self.arena, self.seed = arena, seed
         self._options = {"dt": dt, "noise": noise, "max_speed": max_speed,
-                         "wheel_base": wheel_base, "ir_model": ir_model, "substeps": substeps}
+                         "wheel_base": wheel_base, "ir_model": ir_model, "substeps": substeps,
+                         "physics": physics}
         self.batch = self._make(1)  # refuses bad parameters now, not at the first reset
         self.dt = self.batch.dt
         self._spec = khepera_spec(arena.regions, self.batch.max_speed,

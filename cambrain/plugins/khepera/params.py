@@ -18,6 +18,9 @@ from cambrain.core.validation import Integer, Number, check_field, one_of
 from .robot import MAX_SPEED, WHEEL_BASE
 
 IR_MODELS = ("khepera", "enki")
+#: the physics engines: chipmunk's rigid bodies (:mod:`.physics`) or the compiled
+#: kinematic push-out (:mod:`.kinematic`), which is a new version of the task
+PHYSICS = ("chipmunk", "kinematic")
 MAX_SUBSTEPS = 100
 
 
@@ -45,6 +48,9 @@ class KheperaParams(Params):
     ir_model: one_of(*IR_MODELS) = "khepera"
     substeps: Integer(1, MAX_SUBSTEPS, description="physics substeps per control step; "
                       "default: enough that each moves the robot at most 1 mm") | None = None
+    physics: one_of(*PHYSICS) = Field("chipmunk", description=(
+        "chipmunk: rigid bodies (pymunk), the default; kinematic: a compiled push-out of "
+        "walls, cheaper per robot, not chipmunk's trajectories bit for bit"))
 
 
 @attrs.frozen
@@ -103,8 +109,9 @@ def positive(name: str, value: Any) -> float:
 
 def option(name: str, value: Any) -> Any:
     """A ``[backend]`` parameter of the simulator made in Python (``max_speed``,
-    ``wheel_base``, ``ir_model``, ``substeps``), checked against :class:`KheperaParams`, which
-    holds its bounds: a ParameterError (a ValueError) naming it otherwise."""
+    ``wheel_base``, ``ir_model``, ``substeps``, ``physics``), checked against
+    :class:`KheperaParams`, which holds its bounds: a ParameterError (a ValueError) naming
+    it otherwise."""
     return check_field(KheperaParams, name, value)
 
 

@@ -11,6 +11,7 @@ more ray cast per sensor and lamp).
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -231,8 +232,20 @@ def fine_grid(world: WorldArrays, reach: float) -> tuple[np.ndarray, tuple, tupl
     compressed rows (pointers [cells + 1], shape indices ascending), every segment and
     circle that may lie within ``reach`` of a point in the cell (the numpy engine's test,
     on lists instead of a dense cells x shapes table, so that arenas of thousands of
-    shapes keep a fine grid). Listing a few shapes too many never changes a reading."""
+    shapes keep a fine grid). Listing a few shapes too many never changes a reading.
+
+    Made once per geometry and reach, and shared (read-only): an evolution builds a
+    batch, and so its grids, for every generation in the same room, and building them in
+    Python cost a tenth of a generation."""
     seg, circles = world.segments, world.circles
+    return _fine_grid(seg.tobytes(), circles.tobytes(), float(reach))
+
+
+@functools.lru_cache(maxsize=32)
+def _fine_grid(seg_bytes: bytes, circle_bytes: bytes,
+               reach: float) -> tuple[np.ndarray, tuple, tuple]:
+    seg = np.frombuffer(seg_bytes, float).reshape(-1, 4)
+    circles = np.frombuffer(circle_bytes, float).reshape(-1, 3)
     lo = np.minimum(seg[:, :2], seg[:, 2:]) - reach
     hi = np.maximum(seg[:, :2], seg[:, 2:]) + reach
     clo = circles[:, :2] - (circles[:, 2:3] + reach)
@@ -271,7 +284,10 @@ def fine_grid(world: WorldArrays, reach: float) -> tuple[np.ndarray, tuple, tupl
         return dx * dx + dy * dy <= (r + reach + pitch) ** 2
 
     grid = np.array([x0, y0, 1.0 / pitch, nx, ny], float)
-    return grid, lists(lo, hi, lambda k, ix, iy: True), lists(clo, chi, circle_near)
+    made = grid, lists(lo, hi, lambda k, ix, iy: True), lists(clo, chi, circle_near)
+    for array in (grid, *made[1], *made[2]):
+        array.setflags(write=False)
+    return made
 
 
 def _nearest_per_sensor(dist: np.ndarray) -> np.ndarray:

@@ -70,6 +70,7 @@ GEOMETRY = (
     GeometryKey("ir_rays_per_sensor", "rays cast per IR sensor"),
     GeometryKey("ir_range", "mm beyond which an IR sensor reads 0"),
     GeometryKey("ir_model", "name of the IR response model"),
+    GeometryKey("physics", "name of the physics engine (chipmunk or kinematic)"),
 )
 
 
