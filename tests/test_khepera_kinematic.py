@@ -40,20 +40,39 @@ def held_commands(rng, steps, n, limit=120.0, hold=10):
     return np.repeat(rng.uniform(-limit, limit, (steps // hold, n, 2)), hold, axis=0)
 
 
-def test_free_space_trajectories_are_chipmunks_to_rounding():
-    # chipmunk moves a body by the velocity of the substep before: the kinematic engine
-    # does the same, so without contacts the poses agree to the last bits (chipmunk's joint
-    # solver gives the body the control body's velocity give or take a unit in the last
-    # place)
+@pytest.mark.parametrize("speed", [80.0, 400.0])
+def test_free_space_trajectories_are_chipmunks_to_rounding(speed):
+    # chipmunk moves a body by the velocity of the substep before, and its drive joints
+    # pull that toward the command within their force limits (which act at 400 mm/s): the
+    # kinematic engine does the same, so without contacts the poses agree to the last bits
+    # (chipmunk's solver gives the body its velocity give or take a unit in the last place)
     rng = np.random.default_rng(3)
-    arena = Arena(20000.0, 20000.0)
-    starts = np.column_stack([rng.uniform(9000, 11000, (12, 2)), rng.uniform(-3, 3, 12)])
-    commands = held_commands(rng, 300, 12, hold=7)
-    a, ca = drive("chipmunk", arena, starts, commands, noise={"wheels": 0.2})
-    b, cb = drive("kinematic", arena, starts, commands, noise={"wheels": 0.2})
+    arena = Arena(200000.0, 200000.0)
+    starts = np.column_stack([rng.uniform(99000, 101000, (12, 2)), rng.uniform(-3, 3, 12)])
+    commands = held_commands(rng, 300, 12, limit=1.5 * speed, hold=7)
+    a, ca = drive("chipmunk", arena, starts, commands, noise={"wheels": 0.2},
+                  max_speed=speed)
+    b, cb = drive("kinematic", arena, starts, commands, noise={"wheels": 0.2},
+                  max_speed=speed)
     np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-9)
     assert (a == b).mean() > 0.5
     assert not ca.any() and not cb.any()
+
+
+@pytest.mark.parametrize(("start", "commands", "flags"), [
+    ([ROBOT_RADIUS, 300.0, 0.0], [[0.0, 0.0]] * 3, [0, 0, 0]),  # on the wall, at rest
+    ([ROBOT_RADIUS, 300.0, np.pi / 2], [[60.0, 60.0]] * 3, [0, 0, 0]),  # along it
+    ([ROBOT_RADIUS, 300.0, 0.0], [[60.0, 60.0]] * 3, [0, 0, 0]),  # away from it
+    ([ROBOT_RADIUS + 3.0, 300.0, np.pi], [[60.0, 60.0]] * 3 + [[0.0, 0.0]] * 2
+     + [[-60.0, -60.0]] * 2, [1, 1, 1, 1, 1, 1, 0]),  # into it, stopped there, backing off
+    ([500.0 - 40.0 - ROBOT_RADIUS, 500.0, 0.0], [[0.0, 0.0]] * 2 + [[30.0, 30.0]] * 2,
+     [0, 0, 1, 1]),  # on the disc at rest, then into it
+])
+def test_contacts_begin_and_end_as_chipmunks_do(start, commands, flags):
+    arena = Arena(1000.0, 1000.0, obstacles=(Circle(500, 500, 40),))
+    for physics in ("chipmunk", "kinematic"):
+        _, collided = drive(physics, arena, np.array([start]), np.array(commands)[:, None])
+        assert collided[:, 0].astype(int).tolist() == flags, physics
 
 
 def test_in_contact_trajectories_stay_close_to_chipmunks():
@@ -74,22 +93,34 @@ def test_in_contact_trajectories_stay_close_to_chipmunks():
     assert (world.clearance(a.reshape(-1, 3)[:, :2]) - ROBOT_RADIUS).min() < -0.1
 
 
-def test_a_robot_wedged_in_a_gap_narrower_than_itself_stays_out():
-    # a box corner 50 mm from a wall, as in arenas/training/passages.toml: pushed to and fro
-    # between the two, the robot converges on the place where it touches both
-    arena = Arena(400.0, 400.0, obstacles=(Box(0, 100, 150, 30), Box(200, 0, 30, 300)))
+@pytest.mark.parametrize(("gap", "speed"), [("corner", 80.0), ("corner", 5000.0),
+                                            ("disc", 80.0), ("disc", 5000.0)])
+def test_a_robot_driven_into_a_gap_narrower_than_itself_stays_out(gap, speed):
+    # 50 mm between a box corner and a wall (as in arenas/training/passages.toml), or
+    # between a disc and a box, for a robot 55 mm wide: pushed to and fro between the two,
+    # it stops where it touches both, and never overlaps them or squeezes through, even
+    # at 5 mm a substep
+    if gap == "corner":  # the box reaches the left wall, the wall box the top wall
+        arena = Arena(400.0, 400.0, obstacles=(Box(0, 100, 150, 30), Box(200, 0, 30, 400)))
+        through = 100.0  # the robot's centre below the box: through the gap
+    else:  # the disc overlaps the left wall, the box reaches the right one
+        arena = Arena(400.0, 400.0, obstacles=(Circle(125.0 - 66.5, 130, 66.5),
+                                               Box(175, 100, 225, 60)))
+        through = 80.0
     world = WorldArrays.from_arena(arena)
     n = 16
     rng = np.random.default_rng(5)
-    starts = np.column_stack([rng.uniform(150, 170, n), rng.uniform(200, 260, n),
-                              rng.uniform(-2.0, -1.2, n)])
-    commands = np.tile([80.0, 79.0], (200, n, 1)) + rng.uniform(-3, 3, (200, n, 2))
-    poses, collided = drive("kinematic", arena, starts, commands,
+    starts = np.column_stack([rng.uniform(145, 165, n), rng.uniform(230, 260, n),
+                              rng.uniform(-1.9, -1.3, n)])
+    steps = 200 if speed < 1000 else 20
+    commands = speed * (np.tile([1.0, 0.99], (steps, n, 1))
+                        + rng.uniform(-0.04, 0.04, (steps, n, 2)))
+    poses, collided = drive("kinematic", arena, starts, commands, max_speed=speed,
                             noise={"translation": 0.1, "rotation": 0.05})
     depth = world.clearance(poses.reshape(-1, 3)[:, :2]) - ROBOT_RADIUS
-    assert depth.min() > -0.25
-    assert collided[-50:].all()  # pressed into the wedge to the end
-    assert (poses[..., 1] > 130.0).all()  # never through the gap to below the box's top
+    assert depth.min() > -1e-6
+    assert collided[-5:].any(axis=0).mean() > 0.5  # most are pressed in the gap at the end
+    assert (poses[..., 1] > through).all()
 
 
 @pytest.mark.parametrize("speed", [500.0, 2000.0])
@@ -128,6 +159,8 @@ def test_the_broad_phase_grid_is_made_once_per_geometry_and_read_only():
     assert fine_grid(a, 41.0) is not ga
     with pytest.raises(ValueError, match="read-only"):
         ga[1][0][0] = 1
+    with pytest.raises(ValueError):  # on an immutable buffer: it cannot be made writable
+        ga[0].setflags(write=True)
 
 
 def test_a_scenario_runs_on_the_kinematic_engine():
@@ -145,7 +178,10 @@ def test_an_evolution_task_trains_on_the_physics_it_names():
     task = AvoidObstacle(steps=60, starts=2, physics="kinematic")
     assert task.describe()["physics"] == "kinematic"
     assert "physics" not in AvoidObstacle(steps=60, starts=2).describe()  # old checkpoints
-    assert task.room().backend.batch.physics_kind == "kinematic"
+    # naming the default is the default: it resumes a run that left it out
+    assert AvoidObstacle(steps=60, starts=2, physics="chipmunk").describe() == \
+        AvoidObstacle(steps=60, starts=2).describe()
+    assert task.room().backend.batch.physics_name == "kinematic"
     genomes = task.random_genomes(np.random.default_rng(0), 4)
     fitness = task.evaluate(genomes, seed=1, stream=0)
     assert fitness.shape == (4,) and np.isfinite(fitness).all()

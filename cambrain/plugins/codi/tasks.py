@@ -171,8 +171,10 @@ class CoDiTask:
     coding: str = attrs.field(default="deterministic", validator=_CODI)
     #: the batched backend kind the task trains on (``cambrain plugins`` lists them)
     backend: str = "khepera"
-    #: the backend's ``physics`` parameter; None: its default (chipmunk for khepera)
-    physics: str | None = attrs.field(default=None, validator=_CODI)
+    #: the backend's ``physics`` parameter; None: its default. "chipmunk", the Khepera's
+    #: default, is kept as None, so that naming it resumes a run that left it out
+    physics: str | None = attrs.field(default=None, validator=_CODI,
+                                      converter=lambda v: None if v == "chipmunk" else v)
 
     name = "codi"
     reading = "ir"

@@ -152,6 +152,6 @@ class KheperaBackend:
             "ir_rays_per_sensor": RAYS_PER_SENSOR,
             "ir_range": self.batch.sensing.ir_range,
             "ir_model": self.batch.ir_model,
-            "physics": self.batch.physics_kind,
+            "physics": self.batch.physics_name,
         })
         return geo

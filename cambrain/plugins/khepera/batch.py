@@ -43,6 +43,8 @@ NO_LAMP_DISTANCE = 1e9
 # A robot entering a wall penetrates it by about 0.6-0.85 x its travel in one physics
 # substep before the contact pushes back (measured); 1 mm keeps overlaps under 1 mm.
 MAX_SUBSTEP_TRAVEL = 1.0
+#: the physics engines by name (``params.PHYSICS``)
+ENGINES = {"chipmunk": DriveWorld, "kinematic": KinematicWorld}
 
 
 @attrs.frozen(eq=False)
@@ -77,7 +79,7 @@ class KheperaBatch:
         self.max_speed = float(params.option("max_speed", max_speed))
         self.wheel_base = float(params.option("wheel_base", wheel_base))
         self.ir_model = params.option("ir_model", ir_model)
-        self.physics_kind = params.option("physics", physics)
+        self.physics_name = params.option("physics", physics)
         if substeps is None:  # keep each physics substep's travel under MAX_SUBSTEP_TRAVEL
             travel = self.max_speed * (1.0 + self.noise.wheels) * self.dt
             substeps = min(max(1, math.ceil(travel / MAX_SUBSTEP_TRAVEL)), params.MAX_SUBSTEPS)
@@ -86,7 +88,7 @@ class KheperaBatch:
         self.seed = seed
         self.world = WorldArrays.from_arena(arena)
         self.sensing = Sensing(self.world, self.ir_model)
-        engine = DriveWorld if self.physics_kind == "chipmunk" else KinematicWorld
+        engine = ENGINES[self.physics_name]
         self.physics = engine(self.world, self.n, self.dt, self.wheel_base, self.substeps)
         self._noise: NoiseStream | None = None
         self.time = 0.0

@@ -1,21 +1,24 @@
 """Kinematic physics: N differential-drive robots moved and pushed out of walls in one
 compiled loop (``physics = "kinematic"``; chipmunk, :mod:`.physics`, stays the default).
 
-What chipmunk computes for a Khepera is kinematic already: the drive joints give the
-robot the commanded velocity, the contacts are frictionless (the robot's shape has
-friction 0, and chipmunk multiplies the two), so a contact only removes the velocity's
-component into the wall, and a frictionless contact exerts no torque on a circle, so the
-heading turns at the commanded rate. This engine does that directly: each substep moves
-the robot by the velocity of the substep before (chipmunk's integrator moves a body
-before its solver sets the new velocity) and turns it, then pushes its centre out of every
+What chipmunk computes for a Khepera is kinematic already: the drive joints pull the
+robot's velocity toward the command (within their force limits), the contacts are
+frictionless (the robot's shape has friction 0, and chipmunk multiplies the two), so a
+contact only removes the velocity's component into the wall, and a frictionless contact
+exerts no torque on a circle, so the heading turns as commanded. This engine does that
+directly: each substep moves the robot by the velocity of the substep before (chipmunk's
+integrator moves a body before its solver sets the new velocity), pulls the velocity
+toward the command within the same limits, and pushes the robot's centre out of every
 wall, box edge and disc it overlaps, along the contact normal (from the nearest point), a
-few passes for corners. Sliding along a wall and turning in a corner come out as in
-chipmunk; what differs is the contact itself: chipmunk lets a robot sink 0.1-0.85 mm into
-a wall before its solver pushes back, this one stops it at the surface. So trajectories
-agree with chipmunk's to rounding in free space and to under a millimetre per contact,
-but not bit for bit: a run with ``physics = "kinematic"`` is another version of the task
-(``docs/khepera.md``), offered because its physics costs a twentieth (free driving) to a
-fifth (pressed into walls) of chipmunk's per robot-step (``docs/performance.md``).
+few passes for corners; a robot wedged in a gap narrower than itself, where the passes do
+not settle, stays where it was. Sliding along a wall and turning in a corner come out as
+in chipmunk; what differs is the contact itself: chipmunk lets a robot sink 0.1-0.9 mm
+into a wall before its solver pushes back (and squeeze into a gap narrower than itself),
+this one stops it at the surface. So trajectories agree with chipmunk's to rounding in
+free space, at any speed, and to under a millimetre per contact, but not bit for bit: a
+run with ``physics = "kinematic"`` is another version of the task (``docs/khepera.md``),
+offered because its physics costs a twentieth (free driving) to a sixth (pressed into
+walls) of chipmunk's per robot-step (``docs/performance.md``).
 
 One kernel call steps every robot of a batch through all substeps; a single robot takes
 the same kernel on one row, so robot i of a batch equals a single robot with its inputs.
@@ -27,27 +30,37 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pymunk
 
 from cambrain.core.jit import kernel
 
 from .params import MAX_TRAVEL_PER_SUBSTEP
+from .physics import DRIVE_MAX_FORCE, ROBOT_MASS, TURN_MAX_TORQUE
 from .robot import ROBOT_RADIUS
 from .sensing import fine_grid
 from .world import WorldArrays
 
-#: a robot within this distance (mm) of a surface touches it: after a push it sits on the
-#: surface to rounding, and sliding along it keeps the contact, as chipmunk's does
+#: a robot that touched a surface in the substep before still touches it while it stays
+#: within this distance (mm): after a push it sits on the surface to rounding, and
+#: chipmunk keeps such a contact (it leaves a robot pressed into a wall a little inside)
 CONTACT_TOLERANCE = 1e-6
-#: a robot is pushed out of a surface it overlaps by more than this (mm): the push
-#: leaves it on the surface to rounding, and a rounding error must not count as a push
-#: (each would cost one more pass)
+#: a robot is pushed out of a surface it overlaps by more than this (mm), and a contact
+#: begins only so (a robot placed exactly on a wall, at rest, touches nothing, as in
+#: chipmunk): the push leaves it on the surface to rounding, and a rounding error must not
+#: count as a push (each would cost one more pass)
 PUSH_TOLERANCE = 1e-9
 #: passes of push-out per substep; a pass that pushes nothing ends them (one pushes and
-#: one confirms at a wall). A robot wedged into a gap narrower than itself (between a box
-#: corner and a wall, 50 mm apart in arenas/training/passages.toml) is pushed to and fro
-#: and converges slowly: after 4 passes it overlaps by at most about 0.2 mm (chipmunk
-#: lets a robot sink 0.85 mm), after 8 by 0.04 mm at 1.4x the cost in that room.
+#: one confirms at a wall, two or three in a corner). A robot driven into a gap narrower
+#: than itself (a box corner 50 mm from a wall in arenas/training/passages.toml) is pushed
+#: to and fro and would converge slowly; when the last pass still pushed, the substep's
+#: move is undone instead, so that no robot ever overlaps a surface or squeezes through.
 PUSH_PASSES = 4
+#: the drive's limits, chipmunk's (:mod:`.physics`): its joints change the robot's velocity
+#: by at most force x h / mass and its turn rate by torque x h / moment in a substep of h s
+#: (250 mm/s and 9.9 rad/s at the default 8 substeps of 12.5 ms: more than any change of
+#: command at 80 mm/s, but not at several hundred)
+MAX_ACCELERATION = DRIVE_MAX_FORCE / ROBOT_MASS
+MAX_SPIN_UP = TURN_MAX_TORQUE / pymunk.moment_for_circle(ROBOT_MASS, 0.0, ROBOT_RADIUS)
 
 
 @kernel
@@ -62,15 +75,18 @@ def drive_steps(state: np.ndarray, wheels: np.ndarray, dt: float, wheel_base: fl
 
     The commanded velocity is the exact chord of the arc driven at constant (v, w), along
     the mid-step heading (as the chipmunk engine sets its control bodies). chipmunk moves
-    a body by the velocity its solver found in the substep before, so the first substep of
-    a step still goes at the last step's velocity; so does this one. ``grid`` and the
+    a body by the velocity its solver found in the substep before, and its drive joints
+    pull that velocity toward the command within their force limits, so the first substep
+    of a step still goes at the last step's velocity; so does this one. ``grid`` and the
     compressed lists are :func:`.sensing.fine_grid`'s, for a reach that covers a robot's
     radius and a substep's travel; ``seg`` rows are (x1, y1, x2 - x1, y2 - y1,
     1 / length^2), ``circ`` (x, y, r)."""
     x0, y0, inv_pitch = grid[0], grid[1], grid[2]
     nx, ny = int(grid[3]), int(grid[4])
     h = dt / substeps
+    dv_max, dw_max = MAX_ACCELERATION * h, MAX_SPIN_UP * h
     touch2 = (radius + CONTACT_TOLERANCE) ** 2
+    push2 = (radius - PUSH_TOLERANCE) ** 2
     for i in range(state.shape[0]):
         left, right = wheels[i, 0], wheels[i, 1]
         v = 0.5 * (left + right)
@@ -81,17 +97,27 @@ def drive_steps(state: np.ndarray, wheels: np.ndarray, dt: float, wheel_base: fl
         vx, vy = chord * math.cos(mid), chord * math.sin(mid)
         x, y, heading = state[i, 0], state[i, 1], state[i, 2]
         ux, uy, turn = state[i, 4], state[i, 5], state[i, 6]
-        hit = state[i, 3] != 0.0
-        touching = False
+        touching = state[i, 3] != 0.0
+        hit = touching
         for _ in range(substeps):
+            was, px, py = touching, x, y
             x += ux * h
             y += uy * h
             heading += turn * h
-            ux, uy, turn = vx, vy, w
+            ax, ay = vx - ux, vy - uy  # the drive's pull, within its limits
+            pull = math.sqrt(ax * ax + ay * ay)
+            if pull > dv_max:
+                ux, uy = ux + ax * (dv_max / pull), uy + ay * (dv_max / pull)
+            else:
+                ux, uy = vx, vy
+            if abs(w - turn) > dw_max:
+                turn += dw_max if w > turn else -dw_max
+            else:
+                turn = w
             ix = min(max(int((x - x0) * inv_pitch), 0), nx - 1)
             iy = min(max(int((y - y0) * inv_pitch), 0), ny - 1)
             c = ix * ny + iy
-            touching = False
+            touching = pushed = False
             for _ in range(PUSH_PASSES):
                 pushed = False
                 for e in range(seg_ptr[c], seg_ptr[c + 1]):
@@ -100,25 +126,27 @@ def drive_steps(state: np.ndarray, wheels: np.ndarray, dt: float, wheel_base: fl
                     t = min(max(((x - ax) * ex + (y - ay) * ey) * seg[j, 4], 0.0), 1.0)
                     dx, dy = x - (ax + t * ex), y - (ay + t * ey)
                     d2 = dx * dx + dy * dy
-                    if d2 <= touch2:
+                    if d2 < push2 and d2 > 0.0:
+                        out = radius / math.sqrt(d2) - 1.0
+                        x, y = x + dx * out, y + dy * out
+                        pushed = touching = True
+                    elif was and d2 <= touch2:
                         touching = True
-                        d = math.sqrt(d2)
-                        if d < radius - PUSH_TOLERANCE and d > 0.0:
-                            x, y = x + dx * (radius / d - 1.0), y + dy * (radius / d - 1.0)
-                            pushed = True
                 for e in range(circ_ptr[c], circ_ptr[c + 1]):
                     j = circ_idx[e]
                     dx, dy = x - circ[j, 0], y - circ[j, 1]
                     reach = radius + circ[j, 2]
                     d2 = dx * dx + dy * dy
-                    if d2 <= (reach + CONTACT_TOLERANCE) ** 2:
+                    if d2 < (reach - PUSH_TOLERANCE) ** 2 and d2 > 0.0:
+                        out = reach / math.sqrt(d2) - 1.0
+                        x, y = x + dx * out, y + dy * out
+                        pushed = touching = True
+                    elif was and d2 <= (reach + CONTACT_TOLERANCE) ** 2:
                         touching = True
-                        d = math.sqrt(d2)
-                        if d < reach - PUSH_TOLERANCE and d > 0.0:
-                            x, y = x + dx * (reach / d - 1.0), y + dy * (reach / d - 1.0)
-                            pushed = True
                 if not pushed:
                     break
+            if pushed:  # wedged: the passes did not converge, so the move is undone
+                x, y = px, py
             hit = hit or touching
         state[i, 0], state[i, 1], state[i, 2] = x, y, heading
         state[i, 3] = 1.0 if touching else 0.0

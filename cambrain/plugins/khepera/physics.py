@@ -30,7 +30,11 @@ from .world import WorldArrays
 ROBOT_CATEGORY = 0b10
 ROBOT_COLLISION_TYPE = 1
 ROBOT_MASS = 1.0
-DRIVE_MAX_FORCE = 2.0e4  # enough to reach any speed within a substep
+# The drive's limits: a substep of h s changes the robot's velocity by at most
+# DRIVE_MAX_FORCE x h / mass and its turn rate by TURN_MAX_TORQUE x h / moment: 250 mm/s
+# and 9.9 rad/s at the default 8 substeps of 12.5 ms, more than any change of command at
+# 80 mm/s; at several hundred mm/s a robot takes a few substeps to reach a new command.
+DRIVE_MAX_FORCE = 2.0e4
 TURN_MAX_TORQUE = 3.0e5
 WALL_FRICTION = 0.1  # low: a robot pressed against a wall can still turn and slide
 

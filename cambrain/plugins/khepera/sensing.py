@@ -237,11 +237,12 @@ def fine_grid(world: WorldArrays, reach: float) -> tuple[np.ndarray, tuple, tupl
     Made once per geometry and reach, and shared (read-only): an evolution builds a
     batch, and so its grids, for every generation in the same room, and building them in
     Python cost a tenth of a generation."""
-    seg, circles = world.segments, world.circles
+    seg = np.ascontiguousarray(world.segments, float)
+    circles = np.ascontiguousarray(world.circles, float)
     return _fine_grid(seg.tobytes(), circles.tobytes(), float(reach))
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=8)  # a few MB each (tens at a million cells)
 def _fine_grid(seg_bytes: bytes, circle_bytes: bytes,
                reach: float) -> tuple[np.ndarray, tuple, tuple]:
     seg = np.frombuffer(seg_bytes, float).reshape(-1, 4)
@@ -284,10 +285,13 @@ def _fine_grid(seg_bytes: bytes, circle_bytes: bytes,
         return dx * dx + dy * dy <= (r + reach + pitch) ** 2
 
     grid = np.array([x0, y0, 1.0 / pitch, nx, ny], float)
-    made = grid, lists(lo, hi, lambda k, ix, iy: True), lists(clo, chi, circle_near)
-    for array in (grid, *made[1], *made[2]):
-        array.setflags(write=False)
-    return made
+    segs, circs = lists(lo, hi, lambda k, ix, iy: True), lists(clo, chi, circle_near)
+    return _frozen(grid), tuple(map(_frozen, segs)), tuple(map(_frozen, circs))
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    """``array`` on an immutable buffer: read-only, and it cannot be made writable."""
+    return np.frombuffer(array.tobytes(), array.dtype).reshape(array.shape)
 
 
 def _nearest_per_sensor(dist: np.ndarray) -> np.ndarray:
