@@ -17,8 +17,8 @@ into a wall before its solver pushes back (and squeeze into a gap narrower than 
 this one stops it at the surface. So trajectories agree with chipmunk's to rounding in
 free space, at any speed, and to under a millimetre per contact, but not bit for bit: a
 run with ``physics = "kinematic"`` is another version of the task (``docs/khepera.md``),
-offered because its physics costs a twentieth (free driving) to a sixth (pressed into
-walls) of chipmunk's per robot-step (``docs/performance.md``).
+offered because its physics costs about 3 % (free driving) to 15 % (pressed into walls)
+of chipmunk's per robot-step (``docs/performance.md``).
 
 One kernel call steps every robot of a batch through all substeps; a single robot takes
 the same kernel on one row, so robot i of a batch equals a single robot with its inputs.
