@@ -84,12 +84,11 @@ def report(quick: bool = False, population: int = 40, steps: int | None = None,
                 c0, w0 = time.process_time(), time.perf_counter()
                 fitness = evaluate_population(t, genomes, r, 8, ex)
                 c, w = time.process_time() - c0, time.perf_counter() - w0
-                if t is kinematic:
-                    pass  # another version of the task
-                elif reference is None:
-                    reference = fitness
-                elif not np.array_equal(fitness, reference):
-                    raise AssertionError(f"{name} gave other fitness values")
+                if t is not kinematic:  # (another version of the task: other values)
+                    if reference is None:
+                        reference = fitness
+                    elif not np.array_equal(fitness, reference):
+                        raise AssertionError(f"{name} gave other fitness values")
                 if r:
                     cpu[name].append(population / c)
                     wall[name].append(population / w)

@@ -64,6 +64,20 @@ MAX_SPIN_UP = TURN_MAX_TORQUE / pymunk.moment_for_circle(ROBOT_MASS, 0.0, ROBOT_
 
 
 @kernel
+def push_out(x: float, y: float, dx: float, dy: float, reach: float, push2: float,
+             touch2: float, was: bool) -> tuple[float, float, bool, bool]:
+    """A robot at (x, y), (dx, dy) from the nearest point of a shape it must keep
+    ``reach`` from (its radius, plus a disc's): (x, y) pushed out to ``reach`` if it is
+    inside ``push2`` (reach less the push tolerance, squared), whether it was pushed, and
+    whether it touches (pushed, or within ``touch2`` while it ``was`` touching)."""
+    d2 = dx * dx + dy * dy
+    if d2 < push2 and d2 > 0.0:
+        out = reach / math.sqrt(d2) - 1.0
+        return x + dx * out, y + dy * out, True, True
+    return x, y, False, was and d2 <= touch2
+
+
+@kernel
 def drive_steps(state: np.ndarray, wheels: np.ndarray, dt: float, wheel_base: float,
                 substeps: int, radius: float, grid: np.ndarray, seg_ptr: np.ndarray,
                 seg_idx: np.ndarray, circ_ptr: np.ndarray, circ_idx: np.ndarray,
@@ -125,24 +139,16 @@ def drive_steps(state: np.ndarray, wheels: np.ndarray, dt: float, wheel_base: fl
                     ax, ay, ex, ey = seg[j, 0], seg[j, 1], seg[j, 2], seg[j, 3]
                     t = min(max(((x - ax) * ex + (y - ay) * ey) * seg[j, 4], 0.0), 1.0)
                     dx, dy = x - (ax + t * ex), y - (ay + t * ey)
-                    d2 = dx * dx + dy * dy
-                    if d2 < push2 and d2 > 0.0:
-                        out = radius / math.sqrt(d2) - 1.0
-                        x, y = x + dx * out, y + dy * out
-                        pushed = touching = True
-                    elif was and d2 <= touch2:
-                        touching = True
+                    x, y, push, touch = push_out(x, y, dx, dy, radius, push2, touch2, was)
+                    pushed, touching = pushed or push, touching or touch
                 for e in range(circ_ptr[c], circ_ptr[c + 1]):
                     j = circ_idx[e]
                     dx, dy = x - circ[j, 0], y - circ[j, 1]
                     reach = radius + circ[j, 2]
-                    d2 = dx * dx + dy * dy
-                    if d2 < (reach - PUSH_TOLERANCE) ** 2 and d2 > 0.0:
-                        out = reach / math.sqrt(d2) - 1.0
-                        x, y = x + dx * out, y + dy * out
-                        pushed = touching = True
-                    elif was and d2 <= (reach + CONTACT_TOLERANCE) ** 2:
-                        touching = True
+                    x, y, push, touch = push_out(x, y, dx, dy, reach,
+                                                 (reach - PUSH_TOLERANCE) ** 2,
+                                                 (reach + CONTACT_TOLERANCE) ** 2, was)
+                    pushed, touching = pushed or push, touching or touch
                 if not pushed:
                     break
             if pushed:  # wedged: the passes did not converge, so the move is undone
