@@ -118,3 +118,21 @@ def test_row_blocks_draw_each_blocks_own_numbers():
     assert np.array_equal(drawn[:, 2:], np.random.default_rng(2).random((4, 3, 6)))
     with pytest.raises(ValueError, match="4 rows drawn, but the blocks have 5"):
         RowBlocks(rngs, [2, 3]).random((1, 4, 6))
+
+
+@pytest.mark.parametrize("ahead", [1, 3, 32])
+def test_row_blocks_drawn_ahead_hand_out_each_calls_numbers(ahead, monkeypatch):
+    """Numbers drawn for several calls at once are what the calls would draw one by one,
+    also when the budget (AHEAD_NUMBERS) allows fewer calls ahead than asked."""
+    import cambrain.plugins.codi.tasks as tasks
+
+    monkeypatch.setattr(tasks, "AHEAD_NUMBERS", 4 * 5 * 6 * 2)  # 2 calls' worth
+    blocks = RowBlocks([np.random.default_rng(s) for s in (1, 2)], [2, 3], ahead=ahead)
+    one, two = np.random.default_rng(1), np.random.default_rng(2)
+    for _ in range(7):
+        drawn = blocks.random((4, 5, 6))
+        assert np.array_equal(drawn[:, :2], one.random((4, 2, 6)))
+        assert np.array_equal(drawn[:, 2:], two.random((4, 3, 6)))
+    if ahead > 1:  # numbers are still ahead: another shape would take them out of order
+        with pytest.raises(ValueError, match="drawn ahead for shape"):
+            blocks.random((3, 5, 6))

@@ -22,6 +22,9 @@ from .module_file import ModuleFile
 if TYPE_CHECKING:
     from .mirror import Mirror
 
+#: act_population's uniforms under deterministic coding (the kernel's argument, unread)
+_NO_UNIFORMS = np.empty((0, 0, 0))
+
 
 def _routes(mirror: Mirror | None, identity: np.ndarray,
             n: int) -> tuple[np.ndarray | None, int, int]:
@@ -95,6 +98,7 @@ class Controller:
         self._phase_one = self._phase[0] if self.population else None  # act_one's, in place
         self._uniforms = np.empty((self.io.steps_per_action, len(self.io.inputs)))
         self._routes: tuple | None = None  # see act_reading
+        self._population_routes: tuple | None = None  # see act_population
         self._speed = np.full(6, np.nan)  # act_reading's speeds, and what maps counts to them
         self._rng = rng
         self.last_counts[:] = 0
@@ -192,6 +196,43 @@ class Controller:
         lo, span = io.silent, io.busy - io.silent
         return (self.max_speed * (lo + span * min(left / steps / full, 1.0)),
                 self.max_speed * (lo + span * min(right / steps / full, 1.0)))
+
+    def act_population(self, values: np.ndarray, mirror: Mirror | None = None) -> np.ndarray:
+        """Raw readings ``values [P, n_inputs]`` -> wheel speeds ``[P, 2]``: :meth:`act`,
+        or ``mirror.act(self, values)`` when ``mirror`` is given, in one compiled call
+        where the engine has one (the bit-packed engine, a coding the kernel knows, an rng
+        for Bernoulli trials, fewer than 8 sensors a side of the mirror), with the same
+        speeds, counts, phases and uniforms drawn (``tests/test_codi_controller_population.py``);
+        else by those calls. What an evolution's generation calls every step. ``mirror``
+        is read when first seen, keyed by the object, as :meth:`act_reading` reads it."""
+        io, net = self.io, self.network
+        bernoulli = io.coding == "bernoulli"
+        routes = self._population_routes
+        if routes is None or routes[0] is not mirror:
+            n_in = self._phase.shape[1]
+            identity = np.arange(n_in)
+            routes = self._population_routes = (mirror, identity,
+                                                *_routes(mirror, identity, n_in))
+        ready = (hasattr(net, "act_readings") and routes[2] is not None
+                 and io.coding in ("deterministic", "bernoulli")
+                 and (self._rng is not None or not bernoulli))
+        values = np.asarray(values)
+        if not ready or values.shape != self._phase.shape:  # there, act says what is wrong
+            return self.act(values) if mirror is None else mirror.act(self, values)
+        steps = io.steps_per_action
+        uniforms = (self._rng.random((steps, *self._phase.shape)) if bernoulli
+                    else _NO_UNIFORMS)
+        speed = self._speed
+        if speed.item(2) != self.max_speed:  # as act_reading keeps it
+            speed[2:] = self.max_speed, io.silent, io.busy - io.silent, io.rate_full
+        counts = np.empty((self.population, net.n_outputs), np.int64)
+        speeds = np.empty((self.population, 2))
+        spec = self.reading
+        net.act_readings(values, spec.low, spec.high, spec.salient == "high", routes[2],
+                         routes[3], routes[4], io.input_rate, self._phase, uniforms,
+                         bernoulli, steps, speed[2:], counts, speeds)
+        self.last_counts = counts
+        return speeds
 
     def act(self, readings: np.ndarray) -> np.ndarray:
         """Raw readings ``[P, n_inputs]`` (in the declared reading's range) -> speeds ``[P, 2]``."""

@@ -17,7 +17,7 @@ from .bitpack import pack, unpack
 from .directions import Neighbours
 from .gather import flat_cells
 from .growth import Grown
-from .kernels import packed_steps
+from .kernels import packed_act, packed_steps
 from .signalling import Network, checked_spikes
 
 #: Where in a 4 KiB page each array the kernel walks in step begins (64-byte lines,
@@ -61,6 +61,8 @@ class FusedNetwork(Network):
         else:
             self._in_flat = self._out_flat = np.zeros(0, np.intp)
             self._in_sign = np.zeros((2, W, 0), np.uint64)
+        self._in_cells = self._in_flat.astype(np.int64)
+        self._out_cells = self._out_flat.astype(np.int64)
 
     def step(self, n: int = 1, inputs: np.ndarray | None = None) -> np.ndarray:
         W, N = self.words, math.prod(self.grown.space)
@@ -75,16 +77,36 @@ class FusedNetwork(Network):
             self._stagger_state()
             exc, inh = self._E.reshape(W, N), self._I.reshape(W, N)
             exc2, inh2 = self._E2.reshape(W, N), self._I2.reshape(W, N)
-            flip = packed_steps(exc, inh, exc2, inh2, self._acc.reshape(5, W, N),
-                                self._neighbour,
-                                self._cell_links, self._neuron_links, self._neuron_sign,
-                                cells.astype(np.int64), self._in_sign, packed,
-                                self._out_flat.astype(np.int64), out, self.threshold)
-            if flip:  # the state ended in the other buffers
-                self._E, self._E2 = self._E2, self._E
-                self._I, self._I2 = self._I2, self._I
-                self._staggered = (self._E, self._I, self._acc)
+            self._ended(packed_steps(exc, inh, exc2, inh2, self._acc.reshape(5, W, N),
+                                     self._neighbour,
+                                     self._cell_links, self._neuron_links, self._neuron_sign,
+                                     cells.astype(np.int64), self._in_sign, packed,
+                                     self._out_flat.astype(np.int64), out, self.threshold))
         return unpack(out, self.population, axis=1)
+
+    def act_readings(self, values: np.ndarray, low: float, high: float, high_salient: bool,
+                     routes: np.ndarray, n_right: int, n_left: int, rate: float,
+                     phase: np.ndarray, uniforms: np.ndarray, bernoulli: bool, n: int,
+                     scale: np.ndarray, counts: np.ndarray, speeds: np.ndarray) -> None:
+        """A population's control step from raw readings to wheel speeds, by
+        :func:`.kernels.packed_act` (see it for the arguments): what
+        ``Mirror.act``/``Controller.act`` compute with :meth:`step`, in one call."""
+        W, N = self.words, math.prod(self.grown.space)
+        self._stagger_state()
+        out = np.empty((n, W, self.n_outputs), np.uint64)
+        self._ended(packed_act(
+            values, low, high, high_salient, routes, n_right, n_left, rate, phase, uniforms,
+            bernoulli, self._E.reshape(W, N), self._I.reshape(W, N), self._E2.reshape(W, N),
+            self._I2.reshape(W, N), self._acc.reshape(5, W, N), self._neighbour,
+            self._cell_links, self._neuron_links, self._neuron_sign, self._in_cells,
+            self._in_sign, self._out_cells, out, self.threshold, scale, counts, speeds))
+
+    def _ended(self, flip: int) -> None:
+        """After the kernel: when it says so, the state ended in the other buffers."""
+        if flip:
+            self._E, self._E2 = self._E2, self._E
+            self._I, self._I2 = self._I2, self._I
+            self._staggered = (self._E, self._I, self._acc)
 
     def _stagger_state(self) -> None:
         """The channels, their second buffers and the accumulators (the five planes of

@@ -259,6 +259,21 @@ def drawn_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, uniforms: n
 
 
 @kernel
+def right_stronger(stimulus: np.ndarray, routes: np.ndarray, n_right: int,
+                   n_left: int) -> bool:
+    """The mirror's side test: the stimulus of the sensors ``routes[:n_right]`` (the
+    right side) summed against that of the next ``n_left`` (the left), each in index
+    order from 0.0, as :meth:`.mirror.Mirror.flipped_one` sums them (no mirror: both 0)."""
+    r = 0.0
+    for i in range(n_right):
+        r += stimulus[routes[i]]
+    lf = 0.0
+    for i in range(n_right, n_right + n_left):
+        lf += stimulus[routes[i]]
+    return r > lf
+
+
+@kernel
 def reading_steps(values: np.ndarray, low: float, high: float, high_salient: bool,
                   routes: np.ndarray, n_right: int, n_left: int, rate: float,
                   phase: np.ndarray, uniforms: np.ndarray, bernoulli: bool, n: int,
@@ -266,27 +281,19 @@ def reading_steps(values: np.ndarray, low: float, high: float, high_salient: boo
                   codes: np.ndarray, threshold: int, floor: int, counts: np.ndarray,
                   speed: np.ndarray) -> bool:
     """A run's whole control step of one module from its raw reading ``values [n_in]``:
-    :func:`stimulus_of`; the mirror's side test, the stimulus of the sensors
-    ``routes[:n_right]`` (the right side) against those of the next ``n_left`` (the left),
-    each summed in index order from 0.0 as :meth:`.mirror.Mirror.flipped_one` sums them
-    (no mirror: both 0); then ``n`` steps of :func:`drawn_steps` (``bernoulli``) or
-    :func:`coded_steps` with input i taking the stimulus at the last ``n_in`` routes
-    (the mirror's permutation) when the right side is the stronger, else at the ``n_in``
-    before them (the identity). The outputs' counts go into ``counts [1, n_out]`` and the
-    wheel speeds (left, right) into ``speed [6]``, whose last four hold max_speed, silent,
-    busy - silent and rate_full (:meth:`.io_mapping.IOMapping.speeds`, the same
-    operations), swapped back when flipped. Returns whether it was. (The lists travel in
-    one array and the scratch is made here: a numba call costs about 60 ns an array.)"""
+    :func:`stimulus_of`; the mirror's side test (:func:`right_stronger`); then ``n``
+    steps of :func:`drawn_steps` (``bernoulli``) or :func:`coded_steps` with input i
+    taking the stimulus at the last ``n_in`` routes (the mirror's permutation) when the
+    right side is the stronger, else at the ``n_in`` before them (the identity). The
+    outputs' counts go into ``counts [1, n_out]`` and the wheel speeds (left, right) into
+    ``speed [6]``, whose last four hold max_speed, silent, busy - silent and rate_full
+    (:meth:`.io_mapping.IOMapping.speeds`, the same operations), swapped back when
+    flipped. Returns whether it was. (The lists travel in one array and the scratch is
+    made here: a numba call costs about 60 ns an array.)"""
     n_in = values.shape[0]
     stimulus = np.empty(n_in)
     stimulus_of(values, low, high, high_salient, stimulus)
-    r = 0.0
-    for i in range(n_right):
-        r += stimulus[routes[i]]
-    lf = 0.0
-    for i in range(n_right, n_right + n_left):
-        lf += stimulus[routes[i]]
-    flipped = r > lf
+    flipped = right_stronger(stimulus, routes, n_right, n_left)
     at = n_right + n_left + (n_in if flipped else 0)
     perm = routes[at:at + n_in]
     spikes = np.empty((n, n_in), np.bool_)
@@ -303,3 +310,66 @@ def reading_steps(values: np.ndarray, low: float, high: float, high_salient: boo
     b = top * (silent + span * min(c[1] / n / full, 1.0))
     speed[0], speed[1] = (b, a) if flipped else (a, b)
     return flipped
+
+
+@kernel
+def packed_act(values: np.ndarray, low: float, high: float, high_salient: bool,
+               routes: np.ndarray, n_right: int, n_left: int, rate: float,
+               phase: np.ndarray, uniforms: np.ndarray, bernoulli: bool,
+               exc: np.ndarray, inh: np.ndarray, exc2: np.ndarray, inh2: np.ndarray,
+               acc: np.ndarray, neighbour: np.ndarray, cell_link: np.ndarray,
+               neuron_link: np.ndarray, neuron_sign: np.ndarray, inputs: np.ndarray,
+               in_sign: np.ndarray, outputs: np.ndarray, out: np.ndarray, threshold: int,
+               scale: np.ndarray, counts: np.ndarray, speeds: np.ndarray) -> int:
+    """A population's whole control step from raw readings ``values [P, n_in]`` to wheel
+    speeds ``speeds [P, 2]``, for the bit-packed engine: per robot :func:`reading_steps`'
+    stimulus, mirror side test and coding (``uniforms`` [n, P, n_in] as
+    :func:`.io_mapping.spike_trains` draws them for a population, else ``phase [P, n_in]``
+    updated in place), the spikes packed 64 modules a word, :func:`packed_steps` for ``n =
+    out.shape[0]`` steps, each module's output counts into ``counts [P, n_out]`` and its
+    speeds (``scale``: max_speed, silent, busy - silent, rate_full), swapped back when
+    flipped. Returns :func:`packed_steps`' flip. What ``Mirror.act`` (or ``Controller.act``)
+    does in about 25 array calls and the packing's copies."""
+    P, n_in = values.shape
+    n = out.shape[0]
+    spikes = np.zeros((exc.shape[0], n, n_in), np.uint64)
+    flipped = np.empty(P, np.bool_)
+    stimulus = np.empty(n_in)
+    for p in range(P):
+        stimulus_of(values[p], low, high, high_salient, stimulus)
+        flipped[p] = right_stronger(stimulus, routes, n_right, n_left)
+        at = n_right + n_left + (n_in if flipped[p] else 0)
+        w, bit = p // 64, np.uint64(1) << np.uint64(p % 64)
+        for i in range(n_in):
+            q = rate * stimulus[routes[at + i]]
+            if bernoulli:
+                for k in range(n):
+                    if uniforms[k, p, i] < q:
+                        spikes[w, k, i] |= bit
+            else:
+                ph = phase[p, i]
+                prev = np.floor(ph + 1e-9)
+                for k in range(n):
+                    level = np.floor(ph + q * np.float64(k + 1) + 1e-9)
+                    if level > prev:
+                        spikes[w, k, i] |= bit
+                    prev = level
+                ph = ph + q * np.float64(n)
+                phase[p, i] = ph - np.floor(ph + 1e-9)
+    flip = packed_steps(exc, inh, exc2, inh2, acc, neighbour, cell_link, neuron_link,
+                        neuron_sign, inputs, in_sign, spikes, outputs, out, threshold)
+    top, silent, span, full = scale[0], scale[1], scale[2], scale[3]
+    for p in range(P):
+        w, b = p // 64, np.uint64(p % 64)
+        for j in range(counts.shape[1]):
+            c = 0
+            for k in range(n):
+                c += (out[k, w, j] >> b) & np.uint64(1)
+            counts[p, j] = c
+        a = top * (silent + span * min(counts[p, 0] / n / full, 1.0))
+        z = top * (silent + span * min(counts[p, 1] / n / full, 1.0))
+        if flipped[p]:
+            speeds[p, 0], speeds[p, 1] = z, a
+        else:
+            speeds[p, 0], speeds[p, 1] = a, z
+    return flip

@@ -109,21 +109,46 @@ def wheel_speeds(step: BatchStep) -> np.ndarray:
     return np.column_stack([step.facts["speed_left"], step.facts["speed_right"]])
 
 
+#: how many uniforms :class:`RowBlocks` draws ahead at most (4 MiB of them)
+AHEAD_NUMBERS = 1 << 19
+
+
 class RowBlocks:
     """Generators for consecutive blocks of rows, drawn as one: ``random((steps, N, ...))``
     is each generator's ``random((steps, rows, ...))`` side by side on axis 1, so the rows
     of a block get exactly the numbers their generator gives them in a batch of their own
-    (Bernoulli coding draws ``(steps, robots, inputs)`` per control step)."""
+    (Bernoulli coding draws ``(steps, robots, inputs)`` per control step).
 
-    def __init__(self, rngs: Sequence[np.random.Generator], rows: Sequence[int]) -> None:
-        self.rngs, self.rows = list(rngs), list(rows)
+    The numbers of ``ahead`` calls of one shape are drawn at once (a generator fills an
+    array in order, so ``random((2 * steps, ...))`` is two ``random((steps, ...))`` one
+    after the other): a draw per generator and a concatenation per call cost more than
+    the spikes' kernel at a generation's size. At most :data:`AHEAD_NUMBERS` are held (a
+    large generation draws a call at a time, as before). Asking for another shape with
+    numbers still ahead would hand them out of order, and is refused."""
+
+    def __init__(self, rngs: Sequence[np.random.Generator], rows: Sequence[int],
+                 ahead: int = 32) -> None:
+        self.rngs, self.rows, self.ahead = list(rngs), list(rows), max(int(ahead), 1)
+        self._drawn: np.ndarray | None = None  # [calls, steps, N, ...], this many ahead
+        self._next = 0
 
     def random(self, shape: tuple[int, ...]) -> np.ndarray:
         steps, n, *rest = shape
         if n != sum(self.rows):
             raise ValueError(f"{n} rows drawn, but the blocks have {sum(self.rows)}")
-        return np.concatenate([rng.random((steps, m, *rest))
-                               for rng, m in zip(self.rngs, self.rows, strict=True)], axis=1)
+        drawn = self._drawn
+        if drawn is not None and self._next < len(drawn):
+            if drawn.shape[1:] != tuple(shape):
+                raise ValueError(f"drawn ahead for shape {drawn.shape[1:]}, asked for "
+                                 f"{tuple(shape)}")
+        else:
+            k = max(1, min(self.ahead, AHEAD_NUMBERS // math.prod(shape)))
+            drawn = self._drawn = np.concatenate(
+                [rng.random((k * steps, m, *rest)).reshape(k, steps, m, *rest)
+                 for rng, m in zip(self.rngs, self.rows, strict=True)], axis=2)
+            self._next = 0
+        self._next += 1
+        return drawn[self._next - 1]
 
 
 @attrs.frozen(eq=False)
@@ -267,7 +292,7 @@ class CoDiTask:
         mirror = Mirror(ctl.reading.poses) if self.mirror else None
         for _ in range(self.steps):
             values = io.pick(step.readings)  # mirrored as a scenario's module is run
-            speeds = ctl.act(values) if mirror is None else mirror.act(ctl, values)
+            speeds = ctl.act_population(values, mirror)
             speeds = self.drive(speeds, step)
             step = room.backend.step(speeds)
             score += self.step_fitness(step, room, tiled)
