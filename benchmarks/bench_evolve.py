@@ -18,6 +18,12 @@ Every contender on chipmunk must give the same fitness values (checked). In-proc
 contenders report evaluations per CPU-second and per wall second; the parallel ones per
 wall second (their work is in other processes), with the per-round speed-up over the
 in-process batch and the machine's load.
+
+Then the issue's own measure, "10x today's evaluations per CPU-second": the code of the
+day the target was set (:data:`ISSUE_START`, checked out by :mod:`benchmarks.baseline`
+and run in its own process) beside today's, in the same rounds, on the settings shipped
+that day (:data:`SHIPPED_THEN`; the round-4 settings above did not exist yet), with the
+fitness values of today's chipmunk contenders checked against that commit's.
 """
 
 from __future__ import annotations
@@ -26,11 +32,13 @@ import argparse
 import contextlib
 import os
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.baseline import PastCommit, Unavailable
 from benchmarks.harness import machine, num, ratio, span, table
 from cambrain.core.executors import make_executor
 from cambrain.evolution.ga import evaluate_population
@@ -41,6 +49,13 @@ SHIPPED = {"starts": 6, "steps": 400, "noise_translation": 0.1, "noise_rotation"
            "mirror": True, "coding": "bernoulli",
            "scenario": str(Path(__file__).resolve().parents[1] / "arenas" / "training"
                            / "passages.toml")}
+
+
+#: main when issue 11's work began (2026-12-18), before any of its kernels
+ISSUE_START = "7b3820b"
+#: the avoider's task shipped on that day (``--param starts=6 --param steps=400``, the
+#: built-in training room, deterministic coding, not mirrored, no motion noise)
+SHIPPED_THEN = {"starts": 6, "steps": 400}
 
 
 class ChunkByChunk:
@@ -122,6 +137,61 @@ def report(quick: bool = False, population: int = 40, steps: int | None = None,
     return "\n".join(body)
 
 
+def against_the_start(quick: bool = False, population: int = 40, steps: int | None = None,
+                      rounds: int | None = None) -> str:
+    """The issue's 10x: :data:`ISSUE_START`'s code against today's, same settings, same
+    rounds (the past commit first in each), per CPU-second."""
+    steps = steps or (100 if quick else SHIPPED_THEN["steps"])
+    rounds = rounds or (2 if quick else 3)
+    params = {**SHIPPED_THEN, "steps": steps}
+    task = AvoidObstacle(**params)
+    kinematic = AvoidObstacle(**params, physics="kinematic")
+    genomes = task.random_genomes(np.random.default_rng(0), population)
+    past_name = f"main on the issue's day ({ISSUE_START}), chunk by chunk (peer)"
+    contenders = {
+        "now, chunk by chunk": ChunkByChunk(task),
+        "now, one batch (`cambrain evolve`)": task,
+        "now, one batch, physics = kinematic": kinematic,
+    }
+    cpu = {name: [] for name in [past_name, *contenders]}
+    worker = Path(__file__).with_name("evolve_worker.py")
+    try:
+        with PastCommit(ISSUE_START, worker) as past, tempfile.TemporaryDirectory() as tmp, \
+                make_executor() as inline:
+            saved = str(Path(tmp) / "genomes.npy")
+            np.save(saved, genomes)
+            for r in range(rounds + 1):  # round 0 warms every contender up
+                answer = past.ask({"ask": "generation", "genomes": saved, "seed": r,
+                                   "chunk": 8, "params": params})
+                if r:
+                    cpu[past_name].append(population / answer["cpu"])
+                for name, t in contenders.items():
+                    c0 = time.process_time()
+                    fitness = evaluate_population(t, genomes, r, 8, inline)
+                    c = time.process_time() - c0
+                    if t is not kinematic and not np.array_equal(fitness, answer["fitness"]):
+                        raise AssertionError(f"{name} gave other fitness values than "
+                                             f"{ISSUE_START}")
+                    if r:
+                        cpu[name].append(population / c)
+    except Unavailable as exc:
+        return f"Against the issue's start: not measured here ({exc})."
+    rows = [[name, span(rates, num),
+             span([b / a for a, b in zip(cpu[past_name], rates, strict=True)], ratio)]
+            for name, rates in cpu.items()]
+    return "\n".join([
+        f"Against the issue's start: one generation of `avoid_obstacle` at the settings "
+        f"shipped on the issue's day (population {population}, chunks of 8, "
+        f"{task.starts} starts x {steps} steps, the built-in training room, deterministic "
+        f"coding, no mirror, no motion noise) per contender and round, {rounds} rounds "
+        f"after a warm-up, {ISSUE_START}'s code in its own process (its CPU time only). "
+        f"Today's chipmunk contenders give {ISSUE_START}'s fitness values bit for bit "
+        f"(checked): the same population for the same seed.",
+        "",
+        table(["contender", "evaluations per CPU-s", f"x {ISSUE_START}, per round"], rows),
+    ])
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true")
@@ -130,6 +200,8 @@ def main() -> None:
     p.add_argument("--rounds", type=int)
     args = p.parse_args()
     print(report(args.quick, args.population, args.steps, args.rounds))
+    print()
+    print(against_the_start(args.quick, args.population, args.steps, args.rounds))
 
 
 if __name__ == "__main__":

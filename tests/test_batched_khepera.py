@@ -10,7 +10,7 @@ import pytest
 from cambrain.core import RobotSpec, default_registry, load_scenario
 from cambrain.core.batched import BatchedBackend, make_batched
 from cambrain.core.types import MotorCommand
-from cambrain.plugins.khepera import KheperaBackend
+from cambrain.plugins.khepera import KheperaBackend, spaces
 from cambrain.plugins.khepera.batch import KheperaBatch
 
 from .conftest import ARENAS
@@ -32,14 +32,24 @@ def test_the_registry_gives_the_batched_khepera_with_the_single_backends_spec():
         assert np.array_equal(x.poses, y.poses)
 
 
-@pytest.mark.parametrize("physics", ["chipmunk", "kinematic"])
-def test_robot_i_of_a_batch_is_a_single_robot_with_its_seed(physics):
+def spaces_of(monkeypatch, per_space):
+    """Batches on chipmunk with at most ``per_space`` robots a pymunk space (None: as
+    shipped), so that a small batch is split as a generation's is."""
+    if per_space is not None:
+        monkeypatch.setattr(spaces, "ROBOTS_PER_SPACE", per_space)
+
+
+@pytest.mark.parametrize(("physics", "per_space"), [
+    ("chipmunk", None), ("chipmunk", 2), ("kinematic", None)])
+def test_robot_i_of_a_batch_is_a_single_robot_with_its_seed(physics, per_space, monkeypatch):
+    spaces_of(monkeypatch, per_space)
     batch = make_batched("khepera", arena=ARENA, noise=NOISE, physics=physics)
     rng = np.random.default_rng(4)
     starts = batch.free_poses(3, rng, clearance=20.0)
     seeds = [11, 12, 13]
     commands = rng.uniform(-80, 80, (40, 3, 2))
     step = batch.reset(starts, seeds)
+    assert per_space is None or len(batch.batch.physics.parts) == 2  # robots 0 | 1 and 2
     steps = [step := batch.step(c) for c in commands]
     x, y, heading = starts[1]
     single = KheperaBackend(ARENA, RobotSpec(x, y, heading), noise=NOISE, physics=physics)
@@ -93,13 +103,17 @@ def _same(row, step, i):
     assert collided == step.facts["collided"][i]
 
 
-@pytest.mark.parametrize(("n", "reset_at", "physics"), [
-    (3, 37, "chipmunk"), (6, 64, "chipmunk"), (6, 100, "chipmunk"), (6, 64, "kinematic")])
-def test_a_reset_of_some_robots_leaves_the_others_alone(n, reset_at, physics):
+@pytest.mark.parametrize(("n", "reset_at", "physics", "per_space"), [
+    (3, 37, "chipmunk", None), (6, 64, "chipmunk", None), (6, 100, "chipmunk", None),
+    (6, 64, "chipmunk", 2), (5, 37, "chipmunk", 2), (6, 64, "kinematic", None)])
+def test_a_reset_of_some_robots_leaves_the_others_alone(n, reset_at, physics, per_space,
+                                                        monkeypatch):
     """Robots driven into the walls (so that a reset robot leaves open contacts behind);
     robots 0 and n-1 are reset at ``reset_at`` (mid noise block, at a block's end, after
     one), mid-run: each is then a fresh single robot with its new start and seed, and the
-    others are their uninterrupted single runs."""
+    others are their uninterrupted single runs. With ``per_space`` 2 the robots are in
+    several pymunk spaces (robots 0 and n-1 in the first and the last)."""
+    spaces_of(monkeypatch, per_space)
     batch = make_batched("khepera", arena=ARENA, noise=NOISE, physics=physics)
     rng = np.random.default_rng(n)
     starts = batch.free_poses(n, rng, clearance=20.0)

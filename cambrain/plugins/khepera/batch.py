@@ -34,9 +34,9 @@ from cambrain.core.arena import Arena
 from . import params
 from .kinematic import KinematicWorld
 from .noise import NoiseStream
-from .physics import DriveWorld
 from .robot import MAX_SPEED, ROBOT_RADIUS, WHEEL_BASE
 from .sensing import Sensing
+from .spaces import chipmunk_world
 from .world import WorldArrays
 
 NO_LAMP_DISTANCE = 1e9
@@ -44,7 +44,7 @@ NO_LAMP_DISTANCE = 1e9
 # substep before the contact pushes back (measured); 1 mm keeps overlaps under 1 mm.
 MAX_SUBSTEP_TRAVEL = 1.0
 #: the physics engines by name (``params.PHYSICS``)
-ENGINES = {"chipmunk": DriveWorld, "kinematic": KinematicWorld}
+ENGINES = {"chipmunk": chipmunk_world, "kinematic": KinematicWorld}
 
 
 @attrs.frozen(eq=False)
