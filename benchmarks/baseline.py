@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import selectors
 import subprocess
 import sys
 import tempfile
@@ -25,16 +26,23 @@ class Unavailable(RuntimeError):
     """The commit cannot be checked out here (not a git clone, a shallow one, no git)."""
 
 
+def _git(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True)
+
+
 class PastCommit:
     """``with PastCommit(commit, worker) as past: past.ask({...})``: ``worker`` (a script
-    of this checkout) runs with that commit's ``cambrain`` and answers each request."""
+    of this checkout) runs with that commit's ``cambrain`` and answers each request within
+    ``timeout`` seconds (else it is killed: a hung worker must not hang the report)."""
 
-    def __init__(self, commit: str, worker: Path) -> None:
-        self.commit, self.worker = commit, worker
+    def __init__(self, commit: str, worker: Path, timeout: float = 1800.0) -> None:
+        self.commit, self.worker, self.timeout = commit, worker, timeout
+        self.tree: Path | None = None
         self._dir: tempfile.TemporaryDirectory | None = None
         self._proc: subprocess.Popen | None = None
 
     def __enter__(self) -> PastCommit:
+        _git("worktree", "prune")  # the entries of trees a killed run left behind
         self._dir = tempfile.TemporaryDirectory(prefix="cambrain-past-")
         tree = Path(self._dir.name) / "tree"
         try:
@@ -42,37 +50,56 @@ class PastCommit:
                             self.commit], check=True, capture_output=True, text=True)
         except (OSError, subprocess.CalledProcessError) as exc:
             self._dir.cleanup()
+            self._dir = None
             detail = getattr(exc, "stderr", "") or str(exc)
             raise Unavailable(f"commit {self.commit} cannot be checked out: "
                               f"{detail.strip()}") from None
         self.tree = tree
-        env = {**os.environ, "PYTHONPATH": str(tree)}
-        self._proc = subprocess.Popen([sys.executable, str(self.worker)], cwd=tree, env=env,
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                      text=True)
-        where = self.ask({"ask": "where"})["cambrain"]
-        if not Path(where).resolve().is_relative_to(tree.resolve()):
+        path = os.pathsep.join(filter(None, [str(tree), os.environ.get("PYTHONPATH")]))
+        try:
+            self._proc = subprocess.Popen([sys.executable, str(self.worker)], cwd=tree,
+                                          env={**os.environ, "PYTHONPATH": path},
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          text=True)
+            where = self.ask({"ask": "where"})["cambrain"]
+            if not Path(where).resolve().is_relative_to(tree.resolve()):
+                raise Unavailable(f"the worker imported cambrain from {where}, not {tree}")
+        except BaseException:  # the worktree goes with the worker
             self.__exit__(None, None, None)
-            raise Unavailable(f"the worker imported cambrain from {where}, not {tree}")
+            raise
         return self
 
     def ask(self, request: dict[str, Any]) -> dict[str, Any]:
-        assert self._proc is not None and self._proc.stdin and self._proc.stdout
-        self._proc.stdin.write(json.dumps(request) + "\n")
-        self._proc.stdin.flush()
-        line = self._proc.stdout.readline()
+        """One request, one answer (the worker writes a whole line and flushes)."""
+        proc = self._proc
+        assert proc is not None and proc.stdin and proc.stdout
+        proc.stdin.write(json.dumps(request) + "\n")
+        proc.stdin.flush()
+        with selectors.DefaultSelector() as sel:
+            sel.register(proc.stdout, selectors.EVENT_READ)
+            if not sel.select(self.timeout):
+                proc.kill()
+                raise RuntimeError(f"the worker on {self.commit} gave no answer to "
+                                   f"{request['ask']!r} in {self.timeout:g} s; killed")
+        line = proc.stdout.readline()
         if not line:
-            raise RuntimeError(f"the worker on {self.commit} stopped "
-                               f"(exit {self._proc.wait()})")
+            raise RuntimeError(f"the worker on {self.commit} stopped (exit {proc.wait()})")
         return json.loads(line)
 
     def __exit__(self, *exc: object) -> None:
-        if self._proc is not None:
-            self._proc.stdin.close()
-            self._proc.wait(timeout=60)
-            self._proc = None
-        if self._dir is not None:
-            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force",
-                            str(self.tree)], capture_output=True)
-            self._dir.cleanup()
-            self._dir = None
+        proc, self._proc = self._proc, None
+        try:
+            if proc is not None:
+                try:
+                    proc.stdin.close()
+                    proc.wait(timeout=60)
+                except (OSError, subprocess.TimeoutExpired):
+                    proc.kill()
+                    proc.wait()
+        finally:
+            if self._dir is not None:
+                removed = _git("worktree", "remove", "--force", str(self.tree)).returncode == 0
+                self._dir.cleanup()
+                self._dir = None
+                if not removed:  # its directory is gone now: drop git's entry for it
+                    _git("worktree", "prune")

@@ -32,6 +32,7 @@ import argparse
 import contextlib
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -138,9 +139,10 @@ def report(quick: bool = False, population: int = 40, steps: int | None = None,
 
 
 def against_the_start(quick: bool = False, population: int = 40, steps: int | None = None,
-                      rounds: int | None = None) -> str:
+                      rounds: int | None = None) -> str | None:
     """The issue's 10x: :data:`ISSUE_START`'s code against today's, same settings, same
-    rounds (the past commit first in each), per CPU-second."""
+    rounds (the past commit first in each), per CPU-second; None where that commit
+    cannot be checked out (a shallow clone), so that a report keeps the last table."""
     steps = steps or (100 if quick else SHIPPED_THEN["steps"])
     rounds = rounds or (2 if quick else 3)
     params = {**SHIPPED_THEN, "steps": steps}
@@ -175,7 +177,8 @@ def against_the_start(quick: bool = False, population: int = 40, steps: int | No
                     if r:
                         cpu[name].append(population / c)
     except Unavailable as exc:
-        return f"Against the issue's start: not measured here ({exc})."
+        print(f"against the issue's start: not measured here ({exc})", file=sys.stderr)
+        return None
     rows = [[name, span(rates, num),
              span([b / a for a, b in zip(cpu[past_name], rates, strict=True)], ratio)]
             for name, rates in cpu.items()]
@@ -200,8 +203,9 @@ def main() -> None:
     p.add_argument("--rounds", type=int)
     args = p.parse_args()
     print(report(args.quick, args.population, args.steps, args.rounds))
-    print()
-    print(against_the_start(args.quick, args.population, args.steps, args.rounds))
+    start = against_the_start(args.quick, args.population, args.steps, args.rounds)
+    if start is not None:
+        print(f"\n{start}")
 
 
 if __name__ == "__main__":

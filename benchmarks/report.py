@@ -23,19 +23,26 @@ from benchmarks import bench_codi, bench_evolve, bench_khepera, bench_masm, benc
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADINGS = {"codi": "CoDi signalling", "khepera": "Khepera simulator", "masm": "MASM",
-            "run": "A whole run", "scaling": "Scaling", "evolve": "Evolution"}
+            "run": "A whole run", "scaling": "Scaling", "evolve": "Evolution",
+            "evolve-start": "Evolution against the issue's start"}
 
 
 def sections(quick: bool, only: set[str], compare: Path | None) -> dict[str, str]:
+    """The generated blocks asked for, by name; a block whose peer cannot run here is left
+    out (the document keeps its last one). Scaling's MASM table comes from the MASM
+    measurement, so asking for scaling measures MASM too."""
+    if "scaling" in only:
+        only = only | {"masm"}
     out: dict[str, str] = {}
     masm_costs: list[tuple[int, float]] = []
-    makers: dict[str, Callable[[], str]] = {
+    makers: dict[str, Callable[[], str | None]] = {
         "codi": lambda: bench_codi.report(quick),
         "khepera": lambda: bench_khepera.report(quick),
         "run": lambda: bench_run.report(2000 if quick else 20000, 1 if quick else 3, compare),
         "evolve": lambda: bench_evolve.report(quick),
+        "evolve-start": lambda: bench_evolve.against_the_start(quick),
     }
-    for name in ("codi", "khepera", "masm", "run", "scaling", "evolve"):
+    for name in ("codi", "khepera", "masm", "run", "scaling", "evolve", "evolve-start"):
         if name not in only:
             continue
         print(f"measuring {name} ...", file=sys.stderr, flush=True)
@@ -43,8 +50,8 @@ def sections(quick: bool, only: set[str], compare: Path | None) -> dict[str, str
             out[name], masm_costs = bench_masm.report(quick)
         elif name == "scaling":
             out[name] = bench_scaling.report(quick, masm_costs)
-        else:
-            out[name] = makers[name]()
+        elif (body := makers[name]()) is not None:
+            out[name] = body
     return out
 
 

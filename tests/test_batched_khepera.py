@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cambrain.core import RobotSpec, default_registry, load_scenario
+from cambrain.core.arena import Arena
 from cambrain.core.batched import BatchedBackend, make_batched
 from cambrain.core.types import MotorCommand
 from cambrain.plugins.khepera import KheperaBackend, spaces
@@ -33,10 +34,11 @@ def test_the_registry_gives_the_batched_khepera_with_the_single_backends_spec():
 
 
 def spaces_of(monkeypatch, per_space):
-    """Batches on chipmunk with at most ``per_space`` robots a pymunk space (None: as
-    shipped), so that a small batch is split as a generation's is."""
+    """Batches on chipmunk with at most ``per_space`` robots a pymunk space, stacked or
+    not (None: as shipped), so that a small batch is split as a generation's is."""
     if per_space is not None:
         monkeypatch.setattr(spaces, "ROBOTS_PER_SPACE", per_space)
+        monkeypatch.setattr(spaces, "SPLIT_WHEN_STACKED", 0.0)
 
 
 @pytest.mark.parametrize(("physics", "per_space"), [
@@ -157,3 +159,46 @@ def test_a_reset_of_some_robots_is_refused_when_it_cannot_be_done():
     with pytest.raises(ValueError, match="overlaps a wall"):
         batch.reset(bad, [1, 2, 3], mask=np.array([False, False, True]))
     batch.reset(bad, [1, 2, 3], mask=np.array([True, False, False]))  # row 2 not reset
+
+
+def test_a_large_batch_is_split_into_spaces_only_when_its_robots_start_stacked():
+    """A generation's robots start on a few shared poses: spaces of at most 128, as even
+    as they can be; 300 robots spread over a large room stay in one space (more spaces
+    would each copy the room's static shapes for few pairs to reject)."""
+    rng = np.random.default_rng(5)
+    room = Arena(6000.0, 6000.0, (), ())
+    spread = np.column_stack([rng.uniform(100, 5900, (300, 2)), rng.uniform(-3, 3, 300)])
+    stacked = np.repeat(spread[:6], 50, axis=0)
+    assert spaces.stacked(stacked) == 1.0 and spaces.stacked(spread) < 0.1
+    sizes = {}
+    for name, starts in (("stacked", stacked), ("spread", spread)):
+        batch = KheperaBatch(room, 300)
+        batch.reset(starts)
+        sizes[name] = [b - a for a, b, _ in batch.physics.parts]
+        again = batch.reset(spread)  # the first reset's layout stays
+        assert [b - a for a, b, _ in batch.physics.parts] == sizes[name]
+        assert np.allclose(again.pose[:, :2], spread[:, :2])
+    assert sizes == {"stacked": [100, 100, 100], "spread": [300]}
+    with pytest.raises(RuntimeError, match="reset"):
+        spaces.chipmunk_world(batch.world, 300, 0.1, 53.0, 8).step(np.zeros((300, 2)))
+
+
+def test_stacked_robots_pressed_into_a_wall_move_alike_in_several_spaces(monkeypatch):
+    """The case the split is for: robots stacked on the same starts, driven into a wall
+    and along it. In 3 spaces of 2 (the starts spread over them) every pose, contact and
+    reading equals that of one space, bit for bit."""
+    starts = np.array([[40.0, 300.0, np.pi], [40.0, 600.0, 0.9 * np.pi]]).repeat(3, axis=0)
+    commands = np.random.default_rng(6).uniform(0, 80, (80, 6, 2))
+    commands[:40] = 80.0  # full speed into the wall first
+    runs = []
+    for per_space in (None, 2):
+        spaces_of(monkeypatch, per_space)
+        batch = KheperaBatch(ARENA, 6, noise=NOISE)
+        batch.reset(starts, seeds=list(range(6)))
+        assert len(getattr(batch.physics, "parts", [0])) == (1 if per_space is None else 3)
+        steps = [batch.step(c) for c in commands]
+        runs.append(steps)
+    assert any(s.collided.any() for s in runs[0])
+    for a, b in zip(*runs, strict=True):
+        for field in ("pose", "collided", "ir", "light"):
+            assert np.array_equal(getattr(a, field), getattr(b, field))

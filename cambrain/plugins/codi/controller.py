@@ -216,12 +216,16 @@ class Controller:
         ready = (hasattr(net, "act_readings") and routes[2] is not None
                  and io.coding in ("deterministic", "bernoulli")
                  and (self._rng is not None or not bernoulli))
-        values = np.asarray(values)
+        values = np.asarray(values, dtype=np.float64)
         if not ready or values.shape != self._phase.shape:  # there, act says what is wrong
             return self.act(values) if mirror is None else mirror.act(self, values)
         steps = io.steps_per_action
-        uniforms = (self._rng.random((steps, *self._phase.shape)) if bernoulli
-                    else _NO_UNIFORMS)
+        uniforms = _NO_UNIFORMS
+        if bernoulli:  # the kernel reads them unchecked
+            uniforms = np.asarray(self._rng.random((steps, *self._phase.shape)), np.float64)
+            if uniforms.shape != (steps, *self._phase.shape):
+                raise ValueError(f"the rng gave uniforms of shape {uniforms.shape}, not "
+                                 f"{(steps, *self._phase.shape)}")
         speed = self._speed
         if speed.item(2) != self.max_speed:  # as act_reading keeps it
             speed[2:] = self.max_speed, io.silent, io.busy - io.silent, io.rate_full

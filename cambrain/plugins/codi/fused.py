@@ -69,9 +69,9 @@ class FusedNetwork(Network):
         if inputs is not None:
             spikes = checked_spikes(inputs, n, self.population, self.n_inputs,
                                     self.grown.io is not None)
-            packed, cells = pack(np.moveaxis(spikes, 1, 0)), self._in_flat  # [W, n, n_in]
+            packed, cells = pack(np.moveaxis(spikes, 1, 0)), self._in_cells  # [W, n, n_in]
         else:
-            packed, cells = np.zeros((W, n, 0), np.uint64), np.zeros(0, np.intp)
+            packed, cells = np.zeros((W, n, 0), np.uint64), np.zeros(0, np.int64)
         out = np.zeros((n, W, self.n_outputs), np.uint64)
         if n:
             self._stagger_state()
@@ -80,8 +80,8 @@ class FusedNetwork(Network):
             self._ended(packed_steps(exc, inh, exc2, inh2, self._acc.reshape(5, W, N),
                                      self._neighbour,
                                      self._cell_links, self._neuron_links, self._neuron_sign,
-                                     cells.astype(np.int64), self._in_sign, packed,
-                                     self._out_flat.astype(np.int64), out, self.threshold))
+                                     cells, self._in_sign, packed,
+                                     self._out_cells, out, self.threshold))
         return unpack(out, self.population, axis=1)
 
     def act_readings(self, values: np.ndarray, low: float, high: float, high_salient: bool,

@@ -219,6 +219,30 @@ def signal_and_count(code: np.ndarray, acc: np.ndarray, wiring: np.ndarray, wo: 
 
 
 @kernel
+def phase_coded(ph: float, q: float, fired: np.ndarray, i: int) -> float:
+    """Deterministic rate coding of input ``i`` at rate ``q`` for ``n = len(fired)``
+    steps: whether it fires at step k into ``fired[k, i]`` (a column, so that a module's
+    spikes [n, n_in] stay one contiguous array), returns the phase after them
+    (:func:`.io_mapping.spike_trains`, the same operations in the same order)."""
+    n = fired.shape[0]
+    prev = np.floor(ph + 1e-9)
+    for k in range(n):
+        level = np.floor(ph + q * np.float64(k + 1) + 1e-9)
+        fired[k, i] = level > prev
+        prev = level
+    ph = ph + q * np.float64(n)
+    return ph - np.floor(ph + 1e-9)
+
+
+@kernel
+def wheel_speed(count: int, n: int, top: float, silent: float, span: float,
+                full: float) -> float:
+    """One wheel's speed from its output's spike count over ``n`` steps, as
+    :meth:`.io_mapping.IOMapping.speeds` computes it."""
+    return top * (silent + span * min(count / n / full, 1.0))
+
+
+@kernel
 def coded_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, phase: np.ndarray,
                 spikes: np.ndarray, code: np.ndarray, acc: np.ndarray, wiring: np.ndarray,
                 wo: np.ndarray, codes: np.ndarray, out: np.ndarray, threshold: int,
@@ -228,17 +252,8 @@ def coded_steps(stimulus: np.ndarray, perm: np.ndarray, rate: float, phase: np.n
     operations in the same order, ``phase`` updated in place), then
     :func:`signal_steps` for ``n = out.shape[0]`` steps and each output's spike count
     into ``counts``."""
-    steps = out.shape[0]
     for i in range(perm.shape[0]):
-        p = rate * stimulus[perm[i]]
-        ph = phase[i]
-        prev = np.floor(ph + 1e-9)
-        for k in range(steps):
-            level = np.floor(ph + p * np.float64(k + 1) + 1e-9)
-            spikes[k, i] = level > prev
-            prev = level
-        ph = ph + p * np.float64(steps)
-        phase[i] = ph - np.floor(ph + 1e-9)
+        phase[i] = phase_coded(phase[i], rate * stimulus[perm[i]], spikes, i)
     signal_and_count(code, acc, wiring, wo, codes, spikes, out, threshold, floor, counts)
 
 
@@ -305,9 +320,8 @@ def reading_steps(values: np.ndarray, low: float, high: float, high_salient: boo
     else:
         coded_steps(stimulus, perm, rate, phase, spikes, code, acc, wiring, wo, codes, out,
                     threshold, floor, c)
-    top, silent, span, full = speed[2], speed[3], speed[4], speed[5]
-    a = top * (silent + span * min(c[0] / n / full, 1.0))
-    b = top * (silent + span * min(c[1] / n / full, 1.0))
+    a = wheel_speed(c[0], n, speed[2], speed[3], speed[4], speed[5])
+    b = wheel_speed(c[1], n, speed[2], speed[3], speed[4], speed[5])
     speed[0], speed[1] = (b, a) if flipped else (a, b)
     return flipped
 
@@ -335,6 +349,7 @@ def packed_act(values: np.ndarray, low: float, high: float, high_salient: bool,
     spikes = np.zeros((exc.shape[0], n, n_in), np.uint64)
     flipped = np.empty(P, np.bool_)
     stimulus = np.empty(n_in)
+    fired = np.empty((n, 1), np.bool_)
     for p in range(P):
         stimulus_of(values[p], low, high, high_salient, stimulus)
         flipped[p] = right_stronger(stimulus, routes, n_right, n_left)
@@ -347,18 +362,12 @@ def packed_act(values: np.ndarray, low: float, high: float, high_salient: bool,
                     if uniforms[k, p, i] < q:
                         spikes[w, k, i] |= bit
             else:
-                ph = phase[p, i]
-                prev = np.floor(ph + 1e-9)
+                phase[p, i] = phase_coded(phase[p, i], q, fired, 0)
                 for k in range(n):
-                    level = np.floor(ph + q * np.float64(k + 1) + 1e-9)
-                    if level > prev:
+                    if fired[k, 0]:
                         spikes[w, k, i] |= bit
-                    prev = level
-                ph = ph + q * np.float64(n)
-                phase[p, i] = ph - np.floor(ph + 1e-9)
     flip = packed_steps(exc, inh, exc2, inh2, acc, neighbour, cell_link, neuron_link,
                         neuron_sign, inputs, in_sign, spikes, outputs, out, threshold)
-    top, silent, span, full = scale[0], scale[1], scale[2], scale[3]
     for p in range(P):
         w, b = p // 64, np.uint64(p % 64)
         for j in range(counts.shape[1]):
@@ -366,8 +375,8 @@ def packed_act(values: np.ndarray, low: float, high: float, high_salient: bool,
             for k in range(n):
                 c += (out[k, w, j] >> b) & np.uint64(1)
             counts[p, j] = c
-        a = top * (silent + span * min(counts[p, 0] / n / full, 1.0))
-        z = top * (silent + span * min(counts[p, 1] / n / full, 1.0))
+        a = wheel_speed(counts[p, 0], n, scale[0], scale[1], scale[2], scale[3])
+        z = wheel_speed(counts[p, 1], n, scale[0], scale[1], scale[2], scale[3])
         if flipped[p]:
             speeds[p, 0], speeds[p, 1] = z, a
         else:

@@ -124,7 +124,9 @@ class RowBlocks:
     after the other): a draw per generator and a concatenation per call cost more than
     the spikes' kernel at a generation's size. At most :data:`AHEAD_NUMBERS` are held (a
     large generation draws a call at a time, as before). Asking for another shape with
-    numbers still ahead would hand them out of order, and is refused."""
+    numbers still ahead would hand them out of order, and is refused. The generators
+    must be the blocks' alone: drawing ahead moves them past what has been handed out
+    (up to ``ahead - 1`` calls' numbers are never used when an episode ends)."""
 
     def __init__(self, rngs: Sequence[np.random.Generator], rows: Sequence[int],
                  ahead: int = 32) -> None:
@@ -142,7 +144,7 @@ class RowBlocks:
                 raise ValueError(f"drawn ahead for shape {drawn.shape[1:]}, asked for "
                                  f"{tuple(shape)}")
         else:
-            k = max(1, min(self.ahead, AHEAD_NUMBERS // math.prod(shape)))
+            k = max(1, min(self.ahead, AHEAD_NUMBERS // max(1, math.prod(shape))))
             drawn = self._drawn = np.concatenate(
                 [rng.random((k * steps, m, *rest)).reshape(k, steps, m, *rest)
                  for rng, m in zip(self.rngs, self.rows, strict=True)], axis=2)
