@@ -72,7 +72,7 @@ class ChunkByChunk:
 def report(quick: bool = False, population: int = 40, steps: int | None = None,
            rounds: int | None = None) -> str:
     steps = steps or (100 if quick else SHIPPED["steps"])
-    rounds = rounds or (2 if quick else 3)
+    rounds = rounds or (2 if quick else 7)  # single generations vary by a third
     task = AvoidObstacle(**{**SHIPPED, "steps": steps})
     kinematic = AvoidObstacle(**{**SHIPPED, "steps": steps, "physics": "kinematic"})
     genomes = task.random_genomes(np.random.default_rng(0), population)
@@ -144,7 +144,7 @@ def against_the_start(quick: bool = False, population: int = 40, steps: int | No
     rounds (the past commit first in each), per CPU-second; None where that commit
     cannot be checked out (a shallow clone), so that a report keeps the last table."""
     steps = steps or (100 if quick else SHIPPED_THEN["steps"])
-    rounds = rounds or (2 if quick else 3)
+    rounds = rounds or (2 if quick else 7)  # single generations vary by a third
     params = {**SHIPPED_THEN, "steps": steps}
     task = AvoidObstacle(**params)
     kinematic = AvoidObstacle(**params, physics="kinematic")

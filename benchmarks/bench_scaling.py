@@ -37,9 +37,10 @@ def robots(ns: Sequence[int], rounds: int, budget: float) -> str:
     collide with each other) and sparse (a room grown so that each robot has as much floor
     as one in simple.toml, its obstacles repeated on a grid, its one lamp kept: the light
     law visits every lamp for each robot's nearest-lamp distance), on chipmunk; and sparse on
-    the kinematic engine."""
-    rows, crowded, sparse, kinematic = [], [], [], []
+    the kinematic engine. Every size and room in the same rounds, so that the growth
+    exponent compares costs measured under the same load."""
     base = bench_khepera.scenario().arena
+    works = {}
     for n in ns:
         side = math.ceil(math.sqrt(n))
         tiles = [(dx * base.width, dy * base.height) for dx in range(side)
@@ -48,20 +49,20 @@ def robots(ns: Sequence[int], rounds: int, budget: float) -> str:
                      tuple(attrs.evolve(o, x=o.x + x, y=o.y + y) for x, y in tiles
                            for o in base.obstacles),
                      base.lamps)
-        res = interleave({"crowded": bench_khepera.batch_work(n),
-                          "sparse": bench_khepera.batch_work(n, arena=room),
-                          "kinematic": bench_khepera.batch_work(n, arena=room,
-                                                                physics="kinematic")},
-                         rounds, budget)
-        c, s = per_unit(res, "crowded") * n, per_unit(res, "sparse") * n  # us per step
-        k = per_unit(res, "kinematic") * n
-        crowded.append(c)
-        sparse.append(s)
-        kinematic.append(k)
-        rows.append([str(n), f"{c:,.0f}", f"{c / n:.2f}", f"{s:,.0f}", f"{s / n:.2f}",
-                     f"{k:,.0f}", f"{k / n:.2f}"])
-    rows.append(["growth exponent", f"{slope(ns, crowded):.2f}", "", f"{slope(ns, sparse):.2f}",
-                 "", f"{slope(ns, kinematic):.2f}", ""])
+        works[f"crowded {n}"] = bench_khepera.batch_work(n)
+        works[f"sparse {n}"] = bench_khepera.batch_work(n, arena=room)
+        works[f"kinematic {n}"] = bench_khepera.batch_work(n, arena=room, physics="kinematic")
+    res = interleave(works, rounds, budget)
+    rows, costs = [], {"crowded": [], "sparse": [], "kinematic": []}
+    for n in ns:
+        row = [str(n)]
+        for kind, cost in costs.items():
+            c = per_unit(res, f"{kind} {n}") * n  # us per step
+            cost.append(c)
+            row += [f"{c:,.0f}", f"{c / n:.2f}"]
+        rows.append(row)
+    rows.append(["growth exponent", *[x for cost in costs.values()
+                                      for x in (f"{slope(ns, cost):.2f}", "")]])
     return table(["robots", "crowded: us per step", "us per robot-step",
                   "sparse: us per step", "us per robot-step",
                   "sparse, kinematic: us per step", "us per robot-step"], rows)

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from cambrain.core.executors import InlineExecutor, make_executor, parallelism
-from cambrain.evolution.ga import Evolution, GAConfig, _groups
+from cambrain.evolution.ga import Evolution, GAConfig, _even_groups, _groups
 from cambrain.evolution.task import BatchedTask
 from cambrain.plugins.codi.tasks import AvoidObstacle, FollowLight, RowBlocks
 
@@ -33,6 +35,38 @@ def test_evaluate_many_equals_each_chunk_alone(name):
     together = task.evaluate_many(parts, 21)
     assert [a.tolist() for a in alone] == [t.tolist() for t in together]
     assert np.concatenate(alone).std() > 0  # the chromosomes really differ
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_slices_of_chunks_have_the_fitness_they_have_in_the_whole_chunk(name):
+    """What lets 2 workers share 5 chunks evenly: a chunk cut in two (and one cut in
+    three) gives each individual its fitness in the whole chunk, bit for bit: its noise
+    seeds and, with Bernoulli spikes, its rows of the chunk's stream."""
+    task = TASKS[name]
+    genomes = task.random_genomes(np.random.default_rng(3), 11)
+    whole = np.concatenate(task.evaluate_many([(genomes[0:8], 0), (genomes[8:11], 1)], 21))
+    cut = task.evaluate_many([(genomes[0:3], 0, 0, 8)], 21) + task.evaluate_many(
+        [(genomes[3:8], 0, 3, 8), (genomes[8:9], 1, 0, 3)], 21) + task.evaluate_many(
+        [(genomes[9:10], 1, 1, 3), (genomes[10:11], 1, 2, 3)], 21)
+    assert np.array_equal(np.concatenate(cut), whole)
+    with pytest.raises(ValueError, match=r"individuals 6..8 are not in a chunk of 8"):
+        task.evaluate_many([(genomes[0:3], 0, 6, 8)], 21)
+
+
+@given(st.integers(1, 60), st.integers(1, 9), st.integers(1, 8))
+def test_even_groups_cover_the_population_in_order_with_sizes_one_apart(p, chunk, k):
+    population = np.arange(p)[:, None]
+    groups = _even_groups(population, chunk, min(k, p))
+    sizes = [sum(len(part[0]) for part in g) for g in groups]
+    assert max(sizes) - min(sizes) <= 1 and all(sizes)
+    flat = [part for g in groups for part in g]
+    assert np.array_equal(np.concatenate([part[0] for part in flat])[:, 0], np.arange(p))
+    for part in flat:
+        genomes, stream = part[:2]
+        first, size = part[2:] if len(part) == 4 else (0, len(genomes))
+        chunk_rows = np.arange(stream * chunk, min(p, (stream + 1) * chunk))
+        assert size == len(chunk_rows) and (len(part) == 2) == (len(genomes) == size)
+        assert np.array_equal(genomes[:, 0], chunk_rows[first:first + len(genomes)])
 
 
 class ChunkByChunk:
@@ -83,7 +117,7 @@ def test_the_ga_batches_a_generation_and_keeps_its_population():
     assert np.array_equal(batched.fitness, reference.fitness)
     with make_executor(workers=2) as pool:
         assert parallelism(pool) == 2
-        pooled = Evolution(task, CONFIG).run(pool)  # two groups of two chunks
+        pooled = Evolution(task, CONFIG).run(pool)  # 5 + 5 individuals, chunk 1 cut
     assert np.array_equal(pooled.population, reference.population)
     assert np.array_equal(pooled.fitness, reference.fitness)
 

@@ -129,18 +129,42 @@ def _groups(parts: list[Any], k: int) -> list[list[Any]]:
     return [parts[a:b] for a, b in itertools.pairwise(bounds.tolist())]
 
 
+def _even_groups(population: np.ndarray, chunk: int, k: int) -> list[list[tuple]]:
+    """``population`` in ``k`` consecutive groups whose numbers of individuals differ by at
+    most one, cut across chunks where need be: a whole chunk is ``(genomes, stream)``, a
+    slice of one ``(genomes, stream, first, size)`` (what a task that ``splits_chunks``
+    takes). 5 chunks of 8 on 2 workers are then 20 + 20 individuals, not 24 + 16."""
+    p = len(population)
+    groups = []
+    for a, b in itertools.pairwise([p * i // k for i in range(k + 1)]):
+        parts, i = [], a
+        while i < b:
+            stream, first = divmod(i, chunk)
+            size = min(chunk, p - stream * chunk)
+            end = min(b, stream * chunk + size)
+            whole = first == 0 and end - i == size
+            parts.append((population[i:end], stream) if whole
+                         else (population[i:end], stream, first, size))
+            i = end
+        groups.append(parts)
+    return groups
+
+
 def evaluate_population(task: EvolutionTask, population: np.ndarray, generation_seed: int,
                         chunk: int, executor: cf.Executor) -> np.ndarray:
     """Fitness of ``population``, evaluated in chunks of ``chunk`` individuals (the unit of
     the random streams: the result depends on it, not on the executor). A task that can
-    batch chunks (:class:`BatchedTask`) gets one group of consecutive chunks per call the
-    executor runs at once (one batch in-process, one per worker), else one call a chunk."""
+    batch chunks (:class:`BatchedTask`) gets one group per call the executor runs at once
+    (one batch in-process, one per worker): as many individuals each where the task
+    ``splits_chunks``, else consecutive whole chunks; other tasks one call a chunk."""
     parts = [(population[i:i + chunk], i // chunk) for i in range(0, len(population), chunk)]
     slots = parallelism(executor) if isinstance(task, BatchedTask) else None
     if slots:  # a group per slot, none beyond MAX_GROUP individuals, none empty
         k = min(len(parts), max(slots, math.ceil(len(population) / MAX_GROUP)))
+        groups = (_even_groups(population, chunk, k) if getattr(task, "splits_chunks", False)
+                  else _groups(parts, k))
         futures = [executor.submit(_evaluate_group, task, group, generation_seed)
-                   for group in _groups(parts, k)]
+                   for group in groups]
         results = [r for f in futures for r in f.result()]
     else:
         futures = [executor.submit(_evaluate_chunk, task, genomes, generation_seed, stream)

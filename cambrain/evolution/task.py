@@ -55,7 +55,12 @@ class CheckedTask(Protocol):
 class BatchedTask(Protocol):
     """Optional: evaluate several chunks in one call, each exactly as ``evaluate`` would
     (``[evaluate(genomes, seed, stream) for genomes, stream in parts]``), so that the GA
-    can give each worker one large batch instead of many small ones."""
+    can give each worker one large batch instead of many small ones.
+
+    A task whose ``splits_chunks`` attribute is true also takes slices of chunks, parts
+    ``(genomes, stream, first, size)``: individuals ``first ..`` of the chunk of ``size``
+    with that stream, each with the fitness it has in the whole chunk; the GA then gives
+    every worker as many individuals (5 chunks on 2 workers are 3 + 2 otherwise)."""
 
     def evaluate_many(self, parts: Sequence[tuple[np.ndarray, int]],
                       seed: int) -> list[np.ndarray]: ...

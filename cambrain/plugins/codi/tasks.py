@@ -129,8 +129,16 @@ class RowBlocks:
     (up to ``ahead - 1`` calls' numbers are never used when an episode ends)."""
 
     def __init__(self, rngs: Sequence[np.random.Generator], rows: Sequence[int],
-                 ahead: int = 32) -> None:
+                 ahead: int = 32, windows: Sequence[tuple[int, int, int]] | None = None,
+                 ) -> None:
+        """``windows[b]`` = (rows the generator draws, first kept, last kept + 1): a block
+        that is a slice of a chunk draws the whole chunk's rows and keeps its own (a
+        generator fills an array in C order, so a row's numbers depend on the rows drawn
+        beside it); None: every block keeps all it draws."""
         self.rngs, self.rows, self.ahead = list(rngs), list(rows), max(int(ahead), 1)
+        self.windows = [(m, 0, m) for m in self.rows] if windows is None else list(windows)
+        if [b - a for _, a, b in self.windows] != self.rows:
+            raise ValueError(f"windows {self.windows} do not keep the blocks' rows {self.rows}")
         self._drawn: np.ndarray | None = None  # [calls, steps, N, ...], this many ahead
         self._next = 0
 
@@ -146,11 +154,23 @@ class RowBlocks:
         else:
             k = max(1, min(self.ahead, AHEAD_NUMBERS // max(1, math.prod(shape))))
             drawn = self._drawn = np.concatenate(
-                [rng.random((k * steps, m, *rest)).reshape(k, steps, m, *rest)
-                 for rng, m in zip(self.rngs, self.rows, strict=True)], axis=2)
+                [rng.random((k * steps, m, *rest)).reshape(k, steps, m, *rest)[:, :, a:b]
+                 for rng, (m, a, b) in zip(self.rngs, self.windows, strict=True)], axis=2)
             self._next = 0
         self._next += 1
         return drawn[self._next - 1]
+
+
+def _span(part: tuple) -> tuple[np.ndarray, int, int, int]:
+    """A part of ``evaluate_many`` as (genomes, stream, first, size)."""
+    if len(part) == 2:
+        genomes, stream = part
+        return genomes, stream, 0, len(genomes)
+    genomes, stream, first, size = part
+    if first < 0 or first + len(genomes) > size:
+        raise ValueError(f"individuals {first}..{first + len(genomes) - 1} are not in a "
+                         f"chunk of {size}")
+    return genomes, stream, first, size
 
 
 @attrs.frozen(eq=False)
@@ -264,11 +284,18 @@ class CoDiTask:
     def evaluate(self, genomes: np.ndarray, seed: int, stream: int) -> np.ndarray:
         return self.evaluate_many([(genomes, stream)], seed)[0]
 
-    def evaluate_many(self, parts: Sequence[tuple[np.ndarray, int]],
+    #: ``evaluate_many`` takes slices of chunks too (``BatchedTask``)
+    splits_chunks = True
+
+    def evaluate_many(self, parts: Sequence[tuple[np.ndarray, int]
+                                            | tuple[np.ndarray, int, int, int]],
                       seed: int) -> list[np.ndarray]:
         """``[evaluate(genomes, seed, stream) for genomes, stream in parts]``, bit for bit,
         as one batch: every robot of every part in one batched backend and every module in
         one signalling engine, so the per-step work of a whole generation is a few calls.
+        A part ``(genomes, stream, first, size)`` is individuals ``first ..`` of a chunk
+        of ``size``: their fitness in the whole chunk (so a generation splits evenly
+        between workers).
 
         Robots never interact (they share a space but not collisions; sensing and the CA
         are per robot), so a robot's episode is the same in any batch; each part keeps its
@@ -277,17 +304,21 @@ class CoDiTask:
         starts = self.start_poses(room, np.random.default_rng([seed, 1]))
         k = len(starts)
         io = self.io()
-        sizes = [len(genomes) for genomes, _ in parts]
+        spans = [_span(part) for part in parts]  # (genomes, stream, first, size)
+        sizes = [len(g) for g, *_ in spans]
         n = sum(sizes)
-        genomes = np.concatenate([g for g, _ in parts])
+        genomes = np.concatenate([g for g, *_ in spans])
         grown = grow(Chromosome.from_segments(genomes, self.space), io)
         ctl = Controller(grown.take(np.repeat(np.arange(n), k)), threshold=self.threshold,
                          max_speed=room.max_speed, reading=room.spec.reading(io.reading))
-        seeds = [s for (g, stream) in parts
-                 for s in np.random.SeedSequence([seed, 2, stream]).spawn(len(g) * k)]
-        if self.coding == "bernoulli":  # the input spikes' own stream, one per part
-            rngs = [np.random.default_rng([seed, 3, stream]) for _, stream in parts]
-            ctl.reset(RowBlocks(rngs, [m * k for m in sizes]))
+        seeds = [s for g, stream, first, _ in spans  # a chunk's robots, chromosome-major
+                 for s in np.random.SeedSequence([seed, 2, stream]).spawn(
+                     (first + len(g)) * k)[first * k:]]
+        if self.coding == "bernoulli":  # the input spikes' own stream, one per chunk
+            rngs = [np.random.default_rng([seed, 3, stream]) for _, stream, *_ in spans]
+            ctl.reset(RowBlocks(rngs, [m * k for m in sizes],
+                                windows=[(size * k, first * k, (first + len(g)) * k)
+                                         for g, _, first, size in spans]))
         tiled = np.tile(starts, (n, 1))
         step = room.backend.reset(tiled, seeds)
         score = np.zeros(n * k)
