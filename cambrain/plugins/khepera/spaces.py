@@ -13,7 +13,7 @@ than one of 240, 7.5 against 6.2 us per robot-step, and 1000 robots spread over 
 room (few pairs to reject, many static shapes) ran 0.9x as fast in spaces of 125. So the
 first reset decides: a batch of more than :data:`ROBOTS_PER_SPACE` robots is split only
 if at least :data:`SPLIT_WHEN_STACKED` of its robots start near another one; that made a
-generation of 240 robots 1.19x and 1000 robots crowded in simple.toml's room 1.32x
+generation of 240 robots 1.11x and 1000 robots crowded in simple.toml's room 1.32x
 faster here (docs/performance.md).
 """
 
