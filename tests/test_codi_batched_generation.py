@@ -122,6 +122,21 @@ def test_the_ga_batches_a_generation_and_keeps_its_population():
     assert np.array_equal(pooled.fitness, reference.fitness)
 
 
+def test_one_chunk_is_shared_by_two_workers():
+    """A generation of one chunk still keeps both workers busy, with the in-process
+    fitness values."""
+    import cambrain.evolution.ga as ga
+
+    task = TASKS["avoid, bernoulli, mirrored"]
+    genomes = task.random_genomes(np.random.default_rng(6), 5)
+    with InlineExecutor() as ex:
+        alone = ga.evaluate_population(task, genomes, 4, 8, ex)
+    with make_executor(workers=2) as pool:
+        shared = ga.evaluate_population(task, genomes, 4, 8, pool)
+    assert [[len(p[0]) for p in g] for g in ga._even_groups(genomes, 8, 2)] == [[2], [3]]
+    assert np.array_equal(alone, shared)
+
+
 def test_large_generations_are_split_into_bounded_batches(monkeypatch):
     """In-process, a generation beyond MAX_GROUP individuals is several batches (memory
     stays bounded), with the fitness of one batch."""

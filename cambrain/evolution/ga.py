@@ -160,9 +160,10 @@ def evaluate_population(task: EvolutionTask, population: np.ndarray, generation_
     parts = [(population[i:i + chunk], i // chunk) for i in range(0, len(population), chunk)]
     slots = parallelism(executor) if isinstance(task, BatchedTask) else None
     if slots:  # a group per slot, none beyond MAX_GROUP individuals, none empty
-        k = min(len(parts), max(slots, math.ceil(len(population) / MAX_GROUP)))
-        groups = (_even_groups(population, chunk, k) if getattr(task, "splits_chunks", False)
-                  else _groups(parts, k))
+        splits = getattr(task, "splits_chunks", False)
+        k = min(len(population) if splits else len(parts),
+                max(slots, math.ceil(len(population) / MAX_GROUP)))
+        groups = _even_groups(population, chunk, k) if splits else _groups(parts, k)
         futures = [executor.submit(_evaluate_group, task, group, generation_seed)
                    for group in groups]
         results = [r for f in futures for r in f.result()]
