@@ -11,7 +11,8 @@ contender and round, the contenders back to back in every round (A B C D A B C D
 - in-process, one batch: ``cambrain evolve`` now (``CoDiTask.evaluate_many``);
 - in-process, one batch on the kinematic physics engine (``--param physics=kinematic``:
   another version of the task, so other fitness values);
-- a local process pool of 2 workers, one group of chunks each;
+- a local process pool of 2 workers, one batch of as many individuals each (a chunk cut
+  where need be);
 - a Dask ``LocalCluster`` of 2 worker processes on loopback, the same.
 
 Every contender on chipmunk must give the same fitness values (checked). In-process
