@@ -97,8 +97,8 @@ class Controller:
         self._phase = np.zeros((self.population, len(self.io.inputs)))
         self._phase_one = self._phase[0] if self.population else None  # act_one's, in place
         self._uniforms = np.empty((self.io.steps_per_action, len(self.io.inputs)))
-        self._routes: tuple | None = None  # see act_reading
-        self._population_routes: tuple | None = None  # see act_population
+        self._routes: tuple | None = None  # see _routes_for
+        self._identity = np.arange(len(self.io.inputs))  # act_population's input order
         self._speed = np.full(6, np.nan)  # act_reading's speeds, and what maps counts to them
         self._rng = rng
         self.last_counts[:] = 0
@@ -144,10 +144,7 @@ class Controller:
         io, net = self.io, self.network
         steps = io.steps_per_action
         bernoulli = io.coding == "bernoulli"
-        routes = self._routes
-        if routes is None or routes[0] is not mirror or routes[1] is not identity:
-            routes = self._routes = (mirror, identity,
-                                     *_routes(mirror, identity, self._one_shape[0]))
+        routes = self._routes_for(mirror, identity)
         if routes[2] is None or not self._compiled_one():  # step by step, as act_one does
             stimulus = self.stimulus_one(values)
             if mirror is not None and mirror.flipped_one(stimulus):
@@ -157,9 +154,7 @@ class Controller:
         if bernoulli:  # as act_one draws them
             self._rng.random(out=self._uniforms)
         counts = np.empty((1, net.n_outputs), np.int64)
-        speed = self._speed
-        if speed.item(2) != self.max_speed:  # set when the speeds' mapping is first used
-            speed[2:] = self.max_speed, io.silent, io.busy - io.silent, io.rate_full
+        speed = self._speed_scale()
         spec = self.reading
         net.reading_step(values, spec.low, spec.high, spec.salient == "high", routes[2],
                          routes[3], routes[4], io.input_rate, self._phase_one,
@@ -167,17 +162,35 @@ class Controller:
         self.last_counts = counts
         return speed.item(0), speed.item(1)
 
+    def _routes_for(self, mirror: Mirror | None, identity: np.ndarray) -> tuple:
+        """(mirror, identity, *:func:`_routes`), kept while the same objects are passed."""
+        routes = self._routes
+        if routes is None or routes[0] is not mirror or routes[1] is not identity:
+            routes = self._routes = (mirror, identity,
+                                     *_routes(mirror, identity, len(self.io.inputs)))
+        return routes
+
+    def _speed_scale(self) -> np.ndarray:
+        """The kernels' speed array: [left, right, max_speed, silent, busy - silent,
+        rate_full], the last four set when the speeds' mapping is first used."""
+        speed, io = self._speed, self.io
+        if speed.item(2) != self.max_speed:
+            speed[2:] = self.max_speed, io.silent, io.busy - io.silent, io.rate_full
+        return speed
+
+    def _codable(self) -> bool:
+        """Whether the kernels can code the inputs: a coding they know, and an rng for
+        Bernoulli trials (else the array path says what is wrong)."""
+        if self.io.coding == "bernoulli":
+            return self._rng is not None
+        return self.io.coding == "deterministic"
+
     def _compiled_one(self) -> bool:
-        """Whether one robot's control step can be one compiled call: a coding the
-        kernels know, an rng for Bernoulli trials (else the array path says what is
-        wrong), and a network ready for it (one module, no state set by hand)."""
-        io, net = self.io, self.network
-        if io.coding == "bernoulli":
-            if self._rng is None:
-                return False
-        elif io.coding != "deterministic":
-            return False
-        return hasattr(net, "one_step_ready") and net.one_step_ready(io.steps_per_action)
+        """Whether one robot's control step can be one compiled call: :meth:`_codable`,
+        and a network ready for it (one module, no state set by hand)."""
+        net = self.network
+        return (self._codable() and hasattr(net, "one_step_ready")
+                and net.one_step_ready(self.io.steps_per_action))
 
     def _check_one(self, values: np.ndarray) -> None:
         """One robot's raw reading must be an array of one value per input (the kernels
@@ -207,15 +220,8 @@ class Controller:
         is read when first seen, keyed by the object, as :meth:`act_reading` reads it."""
         io, net = self.io, self.network
         bernoulli = io.coding == "bernoulli"
-        routes = self._population_routes
-        if routes is None or routes[0] is not mirror:
-            n_in = self._phase.shape[1]
-            identity = np.arange(n_in)
-            routes = self._population_routes = (mirror, identity,
-                                                *_routes(mirror, identity, n_in))
-        ready = (hasattr(net, "act_readings") and routes[2] is not None
-                 and io.coding in ("deterministic", "bernoulli")
-                 and (self._rng is not None or not bernoulli))
+        routes = self._routes_for(mirror, self._identity)
+        ready = self._codable() and hasattr(net, "act_readings") and routes[2] is not None
         values = np.asarray(values, dtype=np.float64)
         if not ready or values.shape != self._phase.shape:  # there, act says what is wrong
             return self.act(values) if mirror is None else mirror.act(self, values)
@@ -226,9 +232,7 @@ class Controller:
             if uniforms.shape != (steps, *self._phase.shape):
                 raise ValueError(f"the rng gave uniforms of shape {uniforms.shape}, not "
                                  f"{(steps, *self._phase.shape)}")
-        speed = self._speed
-        if speed.item(2) != self.max_speed:  # as act_reading keeps it
-            speed[2:] = self.max_speed, io.silent, io.busy - io.silent, io.rate_full
+        speed = self._speed_scale()
         counts = np.empty((self.population, net.n_outputs), np.int64)
         speeds = np.empty((self.population, 2))
         spec = self.reading
